@@ -1,0 +1,101 @@
+"""Truncated Fourier control basis u(t) = Ps(t) lambda (Sect. 3, before Eq. 43).
+
+P(t) = [1, sin wt, cos wt, ..., sin pwt, cos pwt], w = 2 pi / T, and
+Ps(t) = diag(P(t), ..., P(t)) for m = 2 wheels, so s = m (2p + 1) and
+lambda = (lambda_1, lambda_2) holds one block of 2p + 1 coefficients per wheel.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def fourier_row(t, order, omega, out):
+    """Fill out[:2*order+1] with P(t) = [1, sin wt, cos wt, ..., sin pwt, cos pwt]."""
+    out[0] = 1.0
+    for k in range(1, order + 1):
+        out[2 * k - 1] = math.sin(k * omega * t)
+        out[2 * k] = math.cos(k * omega * t)
+
+
+@njit(cache=True)
+def fourier_rows(t, order, omega):
+    """P(t_j) for every t_j: shape (len(t), 2*order+1)."""
+    out = np.empty((t.shape[0], 2 * order + 1))
+    for j in range(t.shape[0]):
+        fourier_row(t[j], order, omega, out[j])
+    return out
+
+
+@dataclass(frozen=True)
+class FourierBasis:
+    """The paper's control basis for ``n_inputs`` inputs on [0, T]."""
+
+    order: int
+    horizon: float
+    n_inputs: int = 2
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.order, int) and self.order >= 0):
+            raise ValueError(f"Fourier order must be an integer >= 0, got {self.order!r}")
+        if not self.horizon > 0:
+            raise ValueError(f"horizon T must be positive, got {self.horizon!r}")
+
+    @property
+    def omega(self) -> float:
+        """w = 2 pi / T."""
+        return 2.0 * math.pi / self.horizon
+
+    @property
+    def n_per_input(self) -> int:
+        """2p + 1 basis functions per input."""
+        return 2 * self.order + 1
+
+    @property
+    def n_params(self) -> int:
+        """s = m (2p + 1)."""
+        return self.n_inputs * self.n_per_input
+
+    def rows(self, t: np.ndarray) -> np.ndarray:
+        """P(t), shape (len(t), 2p + 1)."""
+        return fourier_rows(np.atleast_1d(np.asarray(t, dtype=float)), self.order, self.omega)
+
+    def design_matrix(self, t: np.ndarray) -> np.ndarray:
+        """Ps(t), shape (len(t), m, s): u(t_j) = Ps(t_j) @ lambda."""
+        rows = self.rows(t)
+        n, b = rows.shape
+        ps = np.zeros((n, self.n_inputs, self.n_params))
+        for i in range(self.n_inputs):
+            ps[:, i, i * b : (i + 1) * b] = rows
+        return ps
+
+    def controls(self, t: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        """u(t_j), shape (len(t), m)."""
+        lam = self.check(lam)
+        rows = self.rows(t)
+        return rows @ lam.reshape(self.n_inputs, self.n_per_input).T
+
+    def gram(self, weight: tuple[float, ...] | None = None) -> np.ndarray:
+        """Q = int_0^T Ps^T Gamma Ps dt (diagonal by orthogonality): energy = lambda^T Q lambda / 2."""
+        weight = (1.0,) * self.n_inputs if weight is None else weight
+        per = np.full(self.n_per_input, self.horizon / 2.0)
+        per[0] = self.horizon
+        return np.diag(np.concatenate([w * per for w in weight]))
+
+    def check(self, lam: np.ndarray) -> np.ndarray:
+        lam = np.asarray(lam, dtype=float)
+        if lam.shape != (self.n_params,):
+            raise ValueError(f"lambda must have shape ({self.n_params},) for order {self.order}, got {lam.shape}")
+        return lam
+
+    def repeat(self, per_input: np.ndarray | list[float]) -> np.ndarray:
+        """lambda with the same coefficients for every input (the paper's lambda_0i)."""
+        per_input = np.asarray(per_input, dtype=float)
+        if per_input.shape != (self.n_per_input,):
+            raise ValueError(f"need {self.n_per_input} coefficients per input for order {self.order}, got {per_input.shape}")
+        return np.tile(per_input, self.n_inputs)

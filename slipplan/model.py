@@ -1,0 +1,116 @@
+"""The slip model's parameters, and their packing into the flat array the kernels read.
+
+Every value the paper leaves open is a field here, with the default of READING.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from slipplan.robot import PIONEER_2DX, Robot
+from slipplan.surfaces import SURFACES, Surface
+
+#: What the Burckhardt curve does past its maximum (READING.md, "turns negative").
+FRICTION_TAILS = ("saturate", "zero")
+
+#: Index of each packed parameter in the array the numba kernels receive.
+(
+    P_HALF_AXLE,
+    P_RADIUS,
+    P_MASS,
+    P_INERTIA,
+    P_WHEEL_INERTIA,
+    P_WHEEL_LOAD,
+    P_LATERAL_ATTENUATION,
+    P_C1,
+    P_C2,
+    P_C3,
+    P_C4,
+    P_C5,
+    P_EPS,
+    P_TAIL,
+    P_PEAK_SLIP,
+    P_PEAK_FRICTION,
+    P_GAMMA1,
+    P_GAMMA2,
+) = range(18)
+N_PARAMS = 18
+
+
+@dataclass(frozen=True)
+class SlipModel:
+    """Robot, surface and the open choices of the slip reaction force model.
+
+    Attributes
+    ----------
+    wheel_load : float or None
+        F_Z [N] per wheel; None means m g / 2 (READING.md).
+    lateral_attenuation : float
+        k_s of Eq. 3; the paper gives (0.9, 0.95), default 0.9.
+    c4, c5 : float
+        Extended Burckhardt factors of Eq. 5 [s/m] and [1/N^2]; 0 (off) by default.
+    contact_speed_eps : float
+        epsilon [m/s] regularising the contact speed, v_W,eps = sqrt(v_W^2 + eps^2):
+        it keeps Table 1's ratios finite at v_W = 0 and blends the force frame
+        from the contact-velocity frame (v_W >> eps) to the wheel frame (v_W = 0).
+    friction_tail : {"saturate", "zero"}
+        "saturate": mu = mu(s*) beyond the curve's maximum s*; "zero": the literal
+        curve, clamped at 0 where it turns negative.
+    energy_weight : (float, float)
+        Diagonal of Gamma in the energy integral 1/2 int u^T Gamma u (Eq. 36).
+    """
+
+    robot: Robot = PIONEER_2DX
+    surface: Surface = field(default_factory=lambda: SURFACES["asphalt_dry"])
+    wheel_load: float | None = None
+    lateral_attenuation: float = 0.9
+    c4: float = 0.0
+    c5: float = 0.0
+    contact_speed_eps: float = 1e-8
+    friction_tail: str = "saturate"
+    energy_weight: tuple[float, float] = (1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        if self.friction_tail not in FRICTION_TAILS:
+            raise ValueError(
+                f"friction_tail must be one of {FRICTION_TAILS}, got {self.friction_tail!r}"
+            )
+        if not 0.0 < self.lateral_attenuation <= 1.0:
+            raise ValueError("lateral_attenuation k_s must lie in (0, 1]")
+        if not self.contact_speed_eps > 0.0:
+            raise ValueError("contact_speed_eps must be positive")
+        if self.c4 < 0 or self.c5 < 0:
+            raise ValueError("c4 and c5 of Eq. 5 must be non-negative")
+        if self.wheel_load is not None and not self.wheel_load > 0:
+            raise ValueError("wheel_load F_Z must be positive")
+        if len(self.energy_weight) != 2 or min(self.energy_weight) <= 0:
+            raise ValueError("energy_weight needs two positive entries")
+
+    @property
+    def normal_force(self) -> float:
+        """F_Z [N] per wheel."""
+        return self.robot.static_wheel_load if self.wheel_load is None else self.wheel_load
+
+    def pack(self) -> np.ndarray:
+        """The flat float64 parameter array read by :mod:`slipplan.dynamics`."""
+        p = np.zeros(N_PARAMS)
+        rob, srf = self.robot, self.surface
+        p[P_HALF_AXLE] = rob.half_axle
+        p[P_RADIUS] = rob.wheel_radius
+        p[P_MASS] = rob.mass
+        p[P_INERTIA] = rob.inertia
+        p[P_WHEEL_INERTIA] = rob.wheel_inertia
+        p[P_WHEEL_LOAD] = self.normal_force
+        p[P_LATERAL_ATTENUATION] = self.lateral_attenuation
+        p[P_C1], p[P_C2], p[P_C3] = srf.c1, srf.c2, srf.c3
+        p[P_C4], p[P_C5] = self.c4, self.c5
+        p[P_EPS] = self.contact_speed_eps
+        p[P_TAIL] = FRICTION_TAILS.index(self.friction_tail)
+        s_star = srf.peak_slip
+        p[P_PEAK_SLIP] = 1e300 if math.isinf(s_star) else s_star
+        p[P_PEAK_FRICTION] = srf.peak_friction
+        p[P_GAMMA1], p[P_GAMMA2] = self.energy_weight
+        return p
