@@ -90,12 +90,17 @@ class FourierBasis:
     def check(self, lam: np.ndarray) -> np.ndarray:
         lam = np.asarray(lam, dtype=float)
         if lam.shape != (self.n_params,):
-            raise ValueError(f"lambda must have shape ({self.n_params},) for order {self.order}, got {lam.shape}")
+            raise ValueError(
+                f"lambda must have shape ({self.n_params},) for order {self.order}, got {lam.shape}"
+            )
         return lam
 
     def repeat(self, per_input: np.ndarray | list[float]) -> np.ndarray:
         """lambda with the same coefficients for every input (the paper's lambda_0i)."""
         per_input = np.asarray(per_input, dtype=float)
         if per_input.shape != (self.n_per_input,):
-            raise ValueError(f"need {self.n_per_input} coefficients per input for order {self.order}, got {per_input.shape}")
+            raise ValueError(
+                f"need {self.n_per_input} coefficients per input for order {self.order}, "
+                f"got {per_input.shape}"
+            )
         return np.tile(per_input, self.n_inputs)

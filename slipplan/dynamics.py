@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit
 
 from slipplan.model import (
+    P_EPS,
     P_HALF_AXLE,
     P_INERTIA,
     P_MASS,
@@ -185,3 +186,20 @@ def output_matrix(p: np.ndarray) -> np.ndarray:
     c[0, 0] = c[1, 1] = 1.0
     c[2, 2] = 1.0 / p[P_HALF_AXLE]
     return c
+
+
+@njit(cache=True)
+def switching_function(x, p):
+    """Per wheel v_R u_f - v_We^2: positive while driving, else braking (Table 1).
+
+    v_R cos(alpha) > v_W  <=>  v_R u_f > v_W^2 with u_f the contact point's forward speed.
+    """
+    lateral, long1, long2 = constraint_velocities(x, p)
+    eps2 = p[P_EPS] * p[P_EPS]
+    out = np.empty(2)
+    for i in range(2):
+        a_long = long1 if i == 0 else long2
+        v_roll = x[8 + i]
+        u_f = a_long + v_roll
+        out[i] = v_roll * u_f - (u_f * u_f + lateral * lateral + eps2)
+    return out

@@ -75,9 +75,7 @@ class SlipModel:
 
     def __post_init__(self) -> None:
         if self.friction_tail not in FRICTION_TAILS:
-            raise ValueError(
-                f"friction_tail must be one of {FRICTION_TAILS}, got {self.friction_tail!r}"
-            )
+            raise ValueError(f"friction_tail must be one of {FRICTION_TAILS}, got {self.friction_tail!r}")
         if not 0.0 < self.lateral_attenuation <= 1.0:
             raise ValueError("lateral_attenuation k_s must lie in (0, 1]")
         if not self.contact_speed_eps > 0.0:

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.integrate import odeint, solve_ivp
 
 from slipplan.basis import FourierBasis
-from slipplan.dynamics import N_STATE, output_matrix, wheel_slips
+from slipplan.dynamics import N_STATE, output_matrix, switching_function, wheel_slips
 from slipplan.model import SlipModel
 from slipplan.sensitivity import (
     BAND,
@@ -115,20 +115,46 @@ def _lsoda(z0, t_out, args, opts):
     return z, ok, info["message"], stats
 
 
-def _radau(z0, t_out, args, opts):
+def _radau(z0, t_out, args, opts, events=None):
+    return _solve_ivp("Radau", z0, t_out, args, opts, events)
+
+
+def _solve_ivp(method, z0, t_out, args, opts, events=None):
+    """scipy's solve_ivp, with switch events when ``events`` is given."""
+    kw = (
+        dict(jac=augmented_jacobian_dense)
+        if method == "Radau"
+        else dict(jac=augmented_jacobian_banded, lband=BAND, uband=BAND)
+    )
     sol = solve_ivp(
         augmented_rhs,
         (t_out[0], t_out[-1]),
         z0,
-        method="Radau",
+        method=method,
         t_eval=t_out,
         args=args,
-        jac=augmented_jacobian_dense,
         rtol=opts.rtol,
         atol=opts.atol,
+        events=events,
+        **kw,
     )
     ok = sol.status == 0 and np.all(np.isfinite(sol.y))
-    return sol.y.T, ok, sol.message, (int(sol.t.size), int(sol.nfev), int(sol.njev))
+    stats = (0, int(sol.nfev), int(sol.njev))  # solve_ivp does not report its step count
+    return sol, ok, sol.message, stats
+
+
+def _switch_events(p):
+    """Event functions v_R u_f - v_We^2 of each wheel (Table 1), one per direction."""
+    events = []
+    for wheel in (0, 1):
+        for direction in (1.0, -1.0):
+
+            def g(t, z, *args, wheel=wheel):
+                return switching_function(z[:N_STATE], p)[wheel]
+
+            g.direction = direction
+            events.append(g)
+    return events
 
 
 def simulate(
@@ -147,10 +173,12 @@ def simulate(
     Parameters
     ----------
     n_output : int
-        0 samples only t = 0 and T (what the planner needs); otherwise a uniform
-        grid of ``n_output`` points plus every braking/driving switch time.
+        0 returns only t = 0 and T (what the planner needs; ODEPACK's LSODA
+        through odeint, the fastest path).  Otherwise a uniform grid of
+        ``n_output`` points plus every braking/driving switch, located as a root
+        of the switching function (solve_ivp with events).
     method : {"LSODA", "Radau"}
-        The primary method; on failure the other one (``options.fallback``) is tried.
+        The primary method; on failure ``options.fallback`` is tried.
     """
     lam = basis.check(lam)
     x0 = np.asarray(x0, dtype=float)
@@ -161,55 +189,48 @@ def simulate(
     z0 = np.zeros(augmented_size(n_sens))
     z0[:N_STATE] = x0
     args = (p, lam, basis.order, basis.omega, n_sens)
-    t_out = np.linspace(0.0, basis.horizon, max(n_output, 2))
     start = time.perf_counter()
-    runners = {"LSODA": _lsoda, "Radau": _radau}
-    z, ok, msg, stats = runners[method](z0, t_out, args, options)
-    used = method
-    if not ok and options.fallback and options.fallback != method:
-        first_msg = msg
-        z, ok, msg, stats = runners[options.fallback](z0, t_out, args, options)
-        used = options.fallback
-        msg = f"{method} failed ({first_msg.strip()}); {used}: {msg}"
-    switches: list[Switch] = []
-    if ok and n_output > 0:
-        switches = _locate_switches(t_out, z[:, :N_STATE], p)
-        if switches:
-            t_all = np.union1d(t_out, [s.time for s in switches])
-            z2, ok2, _, _ = runners[used](z0, t_all, args, options)
-            if ok2:
-                t_out, z = t_all, z2
+    if n_output <= 0:
+        t_out = np.array([0.0, basis.horizon])
+        runners = {"LSODA": _lsoda, "Radau": lambda *a: _as_array(_radau(*a))}
+        attempts = [method] + ([options.fallback] if options.fallback and options.fallback != method else [])
+        for used in attempts:
+            z, ok, msg, stats = runners[used](z0, t_out, args, options)
+            if ok:
+                break
+        msg = msg if used == method else f"{method} failed; {used}: {msg}"
+        switches: list[Switch] = []
+    else:
+        t_grid = np.linspace(0.0, basis.horizon, n_output)
+        events = _switch_events(p)
+        attempts = [method] + ([options.fallback] if options.fallback and options.fallback != method else [])
+        for used in attempts:
+            sol, ok, msg, stats = _solve_ivp(used, z0, t_grid, args, options, events)
+            if ok:
+                break
+        msg = msg if used == method else f"{method} failed; {used}: {msg}"
+        t_out, z, switches = _merge_events(sol, t_grid) if ok else (t_grid[:1], z0[None, :], [])
     wall = time.perf_counter() - start
     return _result(basis, lam, p, t_out, z, n_sens, switches, ok, msg, used, stats, wall)
 
 
-def _switching_function(xs: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """v_R u_f - v_We^2 per wheel: > 0 driving, <= 0 braking (Table 1)."""
-    from slipplan.dynamics import constraint_velocities
-
-    eps2 = p[12] ** 2  # model.P_EPS
-    out = np.empty((xs.shape[0], 2))
-    for j, x in enumerate(xs):
-        lat, l1, l2 = constraint_velocities(x, p)
-        for i, a_long in enumerate((l1, l2)):
-            v_roll = x[8 + i]
-            u_f = a_long + v_roll
-            out[j, i] = v_roll * u_f - (u_f * u_f + lat * lat + eps2)
-    return out
+def _as_array(out):
+    sol, ok, msg, stats = out
+    return sol.y.T, ok, msg, stats
 
 
-def _locate_switches(t: np.ndarray, xs: np.ndarray, p: np.ndarray) -> list[Switch]:
-    """Switch times by linear interpolation of the switching function between samples."""
-    g = _switching_function(xs, p)
-    drive = g > 0
-    found = []
-    for i in range(2):
-        for j in np.flatnonzero(drive[1:, i] != drive[:-1, i]):
-            g0, g1 = g[j, i], g[j + 1, i]
-            frac = g0 / (g0 - g1) if g0 != g1 else 0.5
-            ts = float(t[j] + frac * (t[j + 1] - t[j]))
-            found.append(Switch(ts, i + 1, MODES[int(drive[j + 1, i])]))
-    return sorted(found, key=lambda s: s.time)
+def _merge_events(sol, t_grid):
+    """Grid samples and switch samples in time order, with the list of switches."""
+    times, states, switches = [sol.t], [sol.y.T], []
+    for k, (te, ye) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):
+        wheel, mode = k // 2 + 1, MODES[1] if k % 2 == 0 else MODES[0]
+        switches += [Switch(float(t), wheel, mode) for t in te]
+        if len(te):
+            times.append(te)
+            states.append(ye)
+    t = np.concatenate(times)
+    order = np.argsort(t, kind="stable")
+    return t[order], np.concatenate(states)[order], sorted(switches, key=lambda s: s.time)
 
 
 def _result(basis, lam, p, t, z, n_sens, switches, ok, msg, method, stats, wall):
@@ -223,7 +244,7 @@ def _result(basis, lam, p, t, z, n_sens, switches, ok, msg, method, stats, wall)
         for j in range(n):
             s_long[j], s_lat[j], _, driving[j] = wheel_slips(xs[j], p)
     q = N_STATE + N_STATE * n_sens
-    integrals = dict(zip(INTEGRAL_NAMES, map(float, z[-1, q : q + N_INTEGRALS])))
+    integrals = dict(zip(INTEGRAL_NAMES, map(float, z[-1, q : q + N_INTEGRALS]), strict=True))
     jac = z[-1, N_STATE:q].reshape(n_sens, N_STATE).T.copy() if n_sens else None
     slip_jac = z[-1, q + N_INTEGRALS :].copy() if n_sens else None
     return SimulationResult(

@@ -1,0 +1,61 @@
+"""Secondary tasks 1S of the task-priority planner (Eqs. 36-44).
+
+A task is a small object with a name and ``value_and_jacobian``: its task map
+1K(lambda) (a scalar) and the row 1J(lambda) = d 1K / d lambda, computed from a
+simulation with sensitivities.  A new task (a slip bound, an obstacle distance)
+is a new class of this interface; the planner's loop does not change.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from slipplan.basis import FourierBasis
+from slipplan.simulate import SimulationResult
+
+
+class SecondaryTask(Protocol):
+    name: str
+
+    def value_and_jacobian(
+        self, sim: SimulationResult, basis: FourierBasis, lam: np.ndarray
+    ) -> tuple[float, np.ndarray]:
+        """1K(lambda) and 1J(lambda), shapes () and (s,)."""
+        ...
+
+
+class EnergyTask:
+    """1S_en: 1/2 int u^T Gamma u dt = 1/2 lambda^T Q lambda (Eqs. 36, 38, 44)."""
+
+    name = "energy"
+
+    def __init__(self, weight: tuple[float, float] = (1.0, 1.0)) -> None:
+        self.weight = weight
+
+    def value_and_jacobian(self, sim, basis, lam):
+        q = basis.gram(self.weight)
+        return 0.5 * float(lam @ q @ lam), q @ lam
+
+
+class SlipTask:
+    """1S_slip: int (x2)^T A^T(x1) A(x1) x2 dt, Jacobian int dH/dx J dt (Eqs. 37, 39, 44)."""
+
+    name = "slip"
+
+    def value_and_jacobian(self, sim, basis, lam):
+        if sim.slip_jacobian is None:
+            raise ValueError("the slip task needs a simulation with sensitivities")
+        return sim.integrals["slip_int"], sim.slip_jacobian
+
+
+def make_task(name: str, energy_weight: tuple[float, float] = (1.0, 1.0)) -> SecondaryTask | None:
+    """The task called ``name`` ("none", "energy" or "slip")."""
+    if name == "none":
+        return None
+    if name == "energy":
+        return EnergyTask(energy_weight)
+    if name == "slip":
+        return SlipTask()
+    raise ValueError(f"unknown objective {name!r}; allowed: none, energy, slip")

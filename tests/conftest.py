@@ -1,0 +1,39 @@
+import numpy as np
+import pytest
+
+from slipplan.model import SlipModel
+from slipplan.surfaces import SURFACES
+
+ALL_SURFACES = tuple(SURFACES)
+
+
+@pytest.fixture(params=ALL_SURFACES)
+def surface_model(request) -> SlipModel:
+    """The default model on each surface of Table 2."""
+    return SlipModel(surface=SURFACES[request.param])
+
+
+def random_states(rng: np.random.Generator, n: int, half_axle: float) -> np.ndarray:
+    """States of every kind the planner meets: ordinary, near rest, spinning,
+    reversing, large slip, and next to the braking/driving switch."""
+    x = np.zeros((n, 10))
+    x[:, 0:2] = rng.normal(size=(n, 2))
+    x[:, 2] = half_axle * rng.uniform(-np.pi, np.pi, n)
+    kind = rng.integers(0, 6, n)
+    speed = np.where(kind == 1, 1e-6, 1.0)[:, None]  # 1: near rest
+    x[:, 5:8] = speed * rng.normal(size=(n, 3))
+    x[:, 8:10] = speed * rng.normal(size=(n, 2))
+    x[kind == 2, 8:10] *= 50.0  # spinning wheels
+    x[kind == 3, 8:10] = -np.abs(x[kind == 3, 8:10]) * 3  # wheels reversing
+    x[kind == 4, 5:8] *= 1e-5  # large slip: robot barely moving, wheels turning
+    near = np.flatnonzero(kind == 5)  # v_R u_f = v_W^2 (1 +- 1e-6): next to the switch
+    th = x[near, 2] / half_axle
+    fwd = np.cos(th) * x[near, 5] + np.sin(th) * x[near, 6]
+    lat = np.sin(th) * x[near, 5] - np.cos(th) * x[near, 6]
+    for i, sign in ((0, 1.0), (1, -1.0)):
+        u_f = fwd + sign * x[near, 7]
+        u_f = np.where(np.abs(u_f) < 1e-3, 1e-3, u_f)
+        x[near, 7] = np.where(np.abs(fwd + sign * x[near, 7]) < 1e-3, x[near, 7] + 1e-3, x[near, 7])
+        v_w2 = u_f**2 + lat**2
+        x[near, 8 + i] = v_w2 / u_f * (1 + rng.choice([-1e-6, 1e-6], near.size))
+    return x

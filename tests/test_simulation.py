@@ -1,0 +1,161 @@
+"""The simulator: motion symmetries, the variational equation, integrator independence."""
+
+import numpy as np
+import pytest
+
+from slipplan.basis import FourierBasis
+from slipplan.model import SlipModel
+from slipplan.paper import PAPER_RUNS
+from slipplan.simulate import IntegratorOptions, simulate
+from slipplan.surfaces import SURFACES
+
+TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
+FIG3 = PAPER_RUNS["fig3"]
+
+
+def fig3_setup(surface="asphalt_dry"):
+    basis = FourierBasis(FIG3.order, FIG3.horizon)
+    return (
+        SlipModel(surface=SURFACES[surface]),
+        basis,
+        basis.repeat(FIG3.lambda0_per_wheel),
+        np.array(FIG3.x0),
+    )
+
+
+def test_no_torque_from_rest_no_motion():
+    model, basis, _, _ = fig3_setup()
+    x0 = np.zeros(10)
+    x0[2] = 0.1
+    res = simulate(model, basis, np.zeros(basis.n_params), x0, n_output=50)
+    assert res.success
+    np.testing.assert_array_equal(res.x, np.tile(x0, (res.t.size, 1)))
+
+
+@pytest.mark.parametrize("surface", ["asphalt_dry", "snow", "ice"])
+def test_equal_torques_from_a_straight_start_drive_straight(surface):
+    model, basis, _, _ = fig3_setup(surface)
+    lam = basis.repeat([0.4, 0.1, -0.05, 0.02, 0.0])
+    res = simulate(model, basis, lam, np.zeros(10), n_output=100)
+    assert res.success and res.x_final[0] > 0.5
+    assert np.max(np.abs(res.x[:, 1])) < 1e-9  # y unchanged
+    assert np.max(np.abs(res.x[:, 2])) < 1e-9  # l * theta unchanged
+
+
+def test_swapping_the_wheel_torques_mirrors_the_path():
+    model, basis, _, _ = fig3_setup("asphalt_wet")
+    b = basis.n_per_input
+    lam = np.concatenate([[0.5, 0.1, 0.0, 0.0, 0.02], [0.2, -0.1, 0.05, 0.0, 0.0]])
+    swapped = np.concatenate([lam[b:], lam[:b]])
+    a = simulate(model, basis, lam, np.zeros(10), n_output=60, sensitivity=False, options=TIGHT)
+    m = simulate(model, basis, swapped, np.zeros(10), n_output=60, sensitivity=False, options=TIGHT)
+    assert abs(a.x_final[2]) > 0.05  # it really turns
+    mirror = np.array([1, -1, -1, 1, 1, 1, -1, -1, 1, 1], dtype=float)
+    expect = a.x * mirror
+    expect[:, [3, 4, 8, 9]] = a.x[:, [4, 3, 9, 8]]  # the wheels trade places
+    np.testing.assert_allclose(m.x, expect, rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("surface", ["asphalt_dry", "snow"])
+def test_variational_jacobian_matches_finite_differences_of_the_end_state(surface):
+    model, basis, lam, x0 = fig3_setup(surface)
+    lam = lam + np.random.default_rng(7).normal(scale=0.05, size=lam.size)
+    res = simulate(model, basis, lam, x0, options=TIGHT)
+    fd = np.empty_like(res.jacobian)
+    h = 1e-5
+    for j in range(lam.size):
+        e = np.zeros(lam.size)
+        e[j] = h
+        plus = simulate(model, basis, lam + e, x0, sensitivity=False, options=TIGHT).x_final
+        minus = simulate(model, basis, lam - e, x0, sensitivity=False, options=TIGHT).x_final
+        fd[:, j] = (plus - minus) / (2 * h)
+    assert np.linalg.norm(res.jacobian - fd) <= 1e-5 * np.linalg.norm(fd)
+
+
+def test_slip_task_jacobian_matches_finite_differences():
+    model, basis, lam, x0 = fig3_setup("asphalt_wet")
+    res = simulate(model, basis, lam, x0, options=TIGHT)
+    h = 1e-5
+    fd = np.empty(lam.size)
+    for j in range(lam.size):
+        e = np.zeros(lam.size)
+        e[j] = h
+        up = simulate(model, basis, lam + e, x0, sensitivity=False, options=TIGHT).integrals["slip_int"]
+        dn = simulate(model, basis, lam - e, x0, sensitivity=False, options=TIGHT).integrals["slip_int"]
+        fd[j] = (up - dn) / (2 * h)
+    assert np.linalg.norm(res.slip_jacobian - fd) <= 1e-5 * np.linalg.norm(fd)
+
+
+@pytest.mark.parametrize("surface", ["asphalt_dry", "cobblestones_wet", "snow"])
+def test_terminal_state_does_not_depend_on_the_integrator(surface):
+    """Default tolerance vs tenfold tighter vs Radau at rtol 1e-10: agree to 1e-7 (the default's accuracy)."""
+    model, basis, lam, x0 = fig3_setup(surface)
+    default = simulate(model, basis, lam, x0)
+    tighter = simulate(model, basis, lam, x0, options=IntegratorOptions(rtol=1e-9, atol=1e-11))
+    radau = simulate(
+        model,
+        basis,
+        lam,
+        x0,
+        sensitivity=False,
+        method="Radau",
+        options=IntegratorOptions(rtol=1e-10, atol=1e-12),
+    )
+    assert default.success and tighter.success and radau.success and radau.method == "Radau"
+    scale = np.maximum(1.0, np.abs(radau.x_final))
+    assert np.max(np.abs(default.x_final - radau.x_final) / scale) < 1e-7
+    assert np.max(np.abs(tighter.x_final - radau.x_final) / scale) < 1e-8
+    assert np.linalg.norm(default.jacobian - tighter.jacobian) < 1e-6 * np.linalg.norm(tighter.jacobian)
+
+
+def test_energy_integral_equals_the_fourier_quadratic_form():
+    model, basis, lam, x0 = fig3_setup()
+    res = simulate(model, basis, lam, x0)
+    assert res.integrals["energy_int"] == pytest.approx(0.5 * lam @ basis.gram() @ lam, rel=1e-7)
+
+
+def test_motion_integrals_match_quadrature_of_the_trajectory():
+    from scipy.integrate import simpson
+
+    from slipplan.dynamics import state_derivative
+
+    model, basis, lam, x0 = fig3_setup("snow")
+    res = simulate(model, basis, lam, x0, n_output=4001, sensitivity=False)
+    v2 = res.x[:, 5] ** 2 + res.x[:, 6] ** 2
+    p = model.pack()
+    acc = np.array([state_derivative(x, u, p)[5:7] for x, u in zip(res.x, res.u, strict=True)])
+    assert res.integrals["motion_int"] == pytest.approx(simpson(v2, x=res.t), rel=1e-6)
+    # v_dot has a start-up spike of width ~1e-5 s; a 1 ms grid resolves the integral to 1e-2
+    assert res.integrals["smooth_int"] == pytest.approx(simpson((acc**2).sum(1), x=res.t), rel=1e-2)
+
+
+@pytest.mark.parametrize("surface", ["snow", "asphalt_dry"])
+def test_switches_are_recorded_with_time_and_mode(surface):
+    """Between two recorded switches of a wheel its mode is the recorded one, at every sample."""
+    model, basis, lam, x0 = fig3_setup(surface)
+    res = simulate(model, basis, lam, x0, n_output=401)
+    assert res.success and res.switches, "the start from near rest switches wheels to driving"
+    assert {s.time for s in res.switches} <= set(res.t)
+    for wheel in (1, 2):
+        mine = [s for s in res.switches if s.wheel == wheel]
+        bounds = [s.time for s in mine] + [np.inf]
+        for sw, t_next in zip(mine, bounds[1:], strict=True):
+            inside = (res.t > sw.time) & (res.t < t_next)
+            assert np.all(res.driving[inside, wheel - 1] == (sw.mode == "driving"))
+        before = res.t < (mine[0].time if mine else np.inf)
+        assert len(set(res.driving[before, wheel - 1])) <= 1
+
+
+def test_paper_start_with_a_wheel_at_rest_stays_finite():
+    """At x0 of Fig. 3 wheel 2 has v_W = 0 exactly: no NaN, no infinity."""
+    model, basis, lam, x0 = fig3_setup()
+    res = simulate(model, basis, lam, x0, n_output=101)
+    assert res.success
+    for arr in (res.x, res.s_long, res.s_lat, res.jacobian):
+        assert np.all(np.isfinite(arr))
+
+
+def test_integrator_failure_is_a_status_not_an_exception():
+    model, basis, lam, x0 = fig3_setup()
+    res = simulate(model, basis, lam, x0, options=IntegratorOptions(max_steps=5, fallback=None))
+    assert res.status == "failure" and res.message
