@@ -55,7 +55,7 @@ class PlannerOptions:
     tol: float = 1e-4
     max_iter: int = 200
     stop_rule: str = "first"
-    secondary_rtol: float = 1e-4
+    secondary_rtol: float = 1e-3
     secondary_max_iter: int = 500
     integrator: IntegratorOptions = IntegratorOptions()
 
@@ -112,29 +112,41 @@ class PlanResult:
         return self.status.value
 
 
+def endpoint_map(problem: PlanningProblem, lam: np.ndarray, options: IntegratorOptions = IntegratorOptions()):
+    """K(lambda) = k(x(T)) and 0J(lambda) = C(T) J(T) (Eqs. 12, 43, 45); (None, None) on failure."""
+    sim = simulate(problem.model, problem.basis, lam, problem.x0, options=options)
+    if not sim.success:
+        return None, None
+    p = problem.model.pack()
+    return output(sim.x_final, p), output_matrix(p) @ sim.jacobian
+
+
 def plan(
     problem: PlanningProblem, options: PlannerOptions = PlannerOptions(), *, n_output: int = 401
 ) -> PlanResult:
-    """Run Eq. 46/47 from ``problem.lambda0``; then simulate the final plan on ``n_output`` samples."""
+    """Run Eq. 46/47 from ``problem.lambda0``; then simulate the final plan on ``n_output`` samples.
+
+    With ``stop_rule="secondary"`` the run goes on after the first |0e| < tol and
+    returns the last iterate that satisfied |0e| < tol.
+    """
     start = time.perf_counter()
     basis, model = problem.basis, problem.model
-    c = output_matrix(model.pack())
     p = model.pack()
+    c = output_matrix(p)
     lam = basis.check(problem.lambda0).copy()
     target = np.asarray(problem.target, dtype=float)
     task = problem.task if options.decay[1] > 0 else None
     history: list[Iteration] = []
-    best = None  # (lam, err, y) of the last iterate with |0e| < tol
+    best = None  # (lambda, |0e|, y) of the last iterate with |0e| < tol
+    err, y = np.inf, np.full(3, np.nan)
+    e0_first, prev_value, n_secondary = None, None, 0
     status = Status.max_iterations
-    e0_first = None
-    n_secondary = 0
-    prev_value = None
     for k in range(options.max_iter + options.secondary_max_iter + 1):
         t_iter = time.perf_counter()
         sim = simulate(model, basis, lam, problem.x0, options=options.integrator)
         if not sim.success:
-            status = Status.integrator_failure
             log.warning("iteration %d: integrator failed: %s", k, sim.message)
+            status = Status.converged if best else Status.integrator_failure
             break
         y = output(sim.x_final, p)
         e0 = y - target
@@ -142,43 +154,39 @@ def plan(
         e0_first = err if e0_first is None else e0_first
         value, j1 = (np.nan, None) if task is None else task.value_and_jacobian(sim, basis, lam)
         if not np.isfinite(err) or err > DIVERGENCE_FACTOR * max(e0_first, 1.0):
-            status = Status.diverged
             _record(history, k, err, value, np.nan, np.nan, sim, t_iter)
+            status = Status.converged if best else Status.diverged
             break
         if err < options.tol:
             best = (lam.copy(), err, y)
-            if (
-                options.stop_rule == "first"
-                or task is None
-                or _secondary_done(value, prev_value, n_secondary, options)
-            ):
-                status = Status.converged
+            done = options.stop_rule == "first" or task is None
+            if done or _secondary_done(value, prev_value, n_secondary, options):
                 _record(history, k, err, value, 0.0, np.nan, sim, t_iter)
+                status = Status.converged
                 break
             n_secondary += 1
             prev_value = value
-        elif k >= options.max_iter and best is None:
+        elif k >= options.max_iter:
             _record(history, k, err, value, np.nan, np.nan, sim, t_iter)
+            status = Status.converged if best else Status.max_iterations
             break
-        j0 = c @ sim.jacobian
-        step, cond = _step(j0, e0, j1, value, options.decay)
+        step, cond = _step(c @ sim.jacobian, e0, j1, value, options.decay)
         if step is None:
-            status = Status.singular
             _record(history, k, err, value, np.nan, cond, sim, t_iter)
+            status = Status.converged if best else Status.singular
             break
         _record(history, k, err, value, float(np.linalg.norm(step)), cond, sim, t_iter)
         lam = lam - step
     else:
-        status = Status.converged if best is not None else Status.max_iterations
-    if best is not None and status is not Status.converged and status is not Status.max_iterations:
-        status = Status.converged  # a later secondary iterate failed; keep the last good one
-    final_lam, final_err, y_final = best if (status is Status.converged and best) else (lam, err, y)
+        status = Status.converged if best else Status.max_iterations
+    if status is Status.converged:
+        lam, err, y = best
     traj = simulate(
-        model, basis, final_lam, problem.x0, n_output=n_output, sensitivity=False, options=options.integrator
+        model, basis, lam, problem.x0, n_output=n_output, sensitivity=False, options=options.integrator
     )
     wall = time.perf_counter() - start
-    log.info("%s after %d iterations, |e| = %.3e, %.2f s", status.name, len(history), final_err, wall)
-    return PlanResult(status, final_lam, len(history), final_err, y_final, history, traj, wall)
+    log.info("%s after %d iterations, |0e| = %.3e, %.2f s", status.name, len(history), err, wall)
+    return PlanResult(status, lam, len(history), err, y, history, traj, wall)
 
 
 def _secondary_done(value, prev_value, n_secondary, options) -> bool:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import odeint, solve_ivp
+from scipy.optimize import brentq
 
 from slipplan.basis import FourierBasis
 from slipplan.dynamics import N_STATE, output_matrix, switching_function, wheel_slips
@@ -44,6 +45,10 @@ class IntegratorOptions:
     atol: float = 1e-10
     max_steps: int = 200_000
     fallback: str | None = "Radau"
+    #: LSODA's highest Adams (non-stiff) order (ODEPACK's default 12).  Lowering it
+    #: to 1 cuts one case (concrete, Fig. 3's lambda_0: 8,383 -> 559 steps) but
+    #: makes the planning runs 10-20x slower, so it stays at 12.
+    max_order_nonstiff: int = 12
 
     def __post_init__(self) -> None:
         if not (0 < self.rtol < 1 and self.atol > 0):
@@ -107,6 +112,7 @@ def _lsoda(z0, t_out, args, opts):
             rtol=opts.rtol,
             atol=opts.atol,
             mxstep=opts.max_steps,
+            mxordn=opts.max_order_nonstiff,
             full_output=True,
             tfirst=True,
         )
@@ -167,6 +173,7 @@ def simulate(
     sensitivity: bool = True,
     options: IntegratorOptions = IntegratorOptions(),
     method: str = "LSODA",
+    switch_location: str = "refine",
 ) -> SimulationResult:
     """Simulate x from x0 over [0, T] under u = Ps lambda, with J(t) if ``sensitivity``.
 
@@ -175,8 +182,14 @@ def simulate(
     n_output : int
         0 returns only t = 0 and T (what the planner needs; ODEPACK's LSODA
         through odeint, the fastest path).  Otherwise a uniform grid of
-        ``n_output`` points plus every braking/driving switch, located as a root
-        of the switching function (solve_ivp with events).
+        ``n_output`` points (plus a geometric grid over the start-up transient)
+        and every braking/driving switch time.
+    switch_location : {"refine", "events"}
+        "refine": LSODA samples the grid, and each change of mode between two
+        samples is located by root-finding the switching function on a local
+        re-integration (fast; a switch and its reversal inside one sample
+        interval are not seen).  "events": solve_ivp's event location at every
+        step (sees every switch, about 5x slower).
     method : {"LSODA", "Radau"}
         The primary method; on failure ``options.fallback`` is tried.
     """
@@ -201,15 +214,18 @@ def simulate(
         msg = msg if used == method else f"{method} failed; {used}: {msg}"
         switches: list[Switch] = []
     else:
-        t_grid = np.linspace(0.0, basis.horizon, n_output)
-        events = _switch_events(p)
+        t_grid = _output_grid(basis.horizon, n_output)
         attempts = [method] + ([options.fallback] if options.fallback and options.fallback != method else [])
         for used in attempts:
-            sol, ok, msg, stats = _solve_ivp(used, z0, t_grid, args, options, events)
+            if used == "LSODA" and switch_location == "refine":
+                z, ok, msg, stats = _lsoda(z0, t_grid, args, options)
+                t_out, z, switches = _refine_switches(t_grid, z, args, options, p) if ok else (t_grid, z, [])
+            else:
+                sol, ok, msg, stats = _solve_ivp(used, z0, t_grid, args, options, _switch_events(p))
+                t_out, z, switches = _merge_events(sol) if ok else (t_grid[:1], z0[None, :], [])
             if ok:
                 break
         msg = msg if used == method else f"{method} failed; {used}: {msg}"
-        t_out, z, switches = _merge_events(sol, t_grid) if ok else (t_grid[:1], z0[None, :], [])
     wall = time.perf_counter() - start
     return _result(basis, lam, p, t_out, z, n_sens, switches, ok, msg, used, stats, wall)
 
@@ -219,7 +235,45 @@ def _as_array(out):
     return sol.y.T, ok, msg, stats
 
 
-def _merge_events(sol, t_grid):
+START_UP_SAMPLES = 40  # geometric samples on [1e-9 s, 1e-2 T]: the start-up transient is microseconds long
+
+
+def _output_grid(horizon: float, n_output: int) -> np.ndarray:
+    start_up = np.geomspace(1e-9, 1e-2 * horizon, START_UP_SAMPLES)
+    return np.union1d(np.linspace(0.0, horizon, n_output), start_up)
+
+
+def _refine_switches(t_grid, z, args, opts, p):
+    """Locate each mode change between samples by Brent's method on x(t) from the earlier sample."""
+    n = z.shape[0]
+    g = np.array([switching_function(z[j, :N_STATE], p) for j in range(n)])
+    drive = g > 0
+    found = []
+    for wheel in (0, 1):
+        for j in np.flatnonzero(drive[1:, wheel] != drive[:-1, wheel]):
+            t0, t1, z_start = t_grid[j], t_grid[j + 1], z[j]
+
+            def state_at(t, t0=t0, z_start=z_start):
+                if t <= t0:
+                    return z_start
+                zz, _, _, _ = _lsoda(z_start, np.array([t0, t]), args, opts)
+                return zz[-1]
+
+            def g_at(t, wheel=wheel, state_at=state_at):
+                return switching_function(state_at(t)[:N_STATE], p)[wheel]
+
+            ts = brentq(g_at, t0, t1, xtol=1e-12 * max(1.0, t1), rtol=1e-12)
+            found.append((ts, wheel + 1, MODES[int(drive[j + 1, wheel])], state_at(ts)))
+    if not found:
+        return t_grid, z, []
+    t_all = np.concatenate([t_grid, [f[0] for f in found]])
+    z_all = np.concatenate([z, np.array([f[3] for f in found])])
+    order = np.argsort(t_all, kind="stable")
+    switches = sorted((Switch(float(f[0]), f[1], f[2]) for f in found), key=lambda s: s.time)
+    return t_all[order], z_all[order], switches
+
+
+def _merge_events(sol):
     """Grid samples and switch samples in time order, with the list of switches."""
     times, states, switches = [sol.t], [sol.y.T], []
     for k, (te, ye) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):

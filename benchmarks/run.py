@@ -1,0 +1,95 @@
+"""Benchmarks of slipplan (``make bench``): medians of repeated runs on this machine.
+
+Prints one ``name: value`` line per figure, e.g. ``augmented_simulation_ms: 12.3``,
+and writes them to benchmarks/results.json.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from slipplan.basis import FourierBasis
+from slipplan.model import SlipModel
+from slipplan.objectives import make_task
+from slipplan.paper import PAPER_RUNS
+from slipplan.planner import PlannerOptions, PlanningProblem, plan
+from slipplan.simulate import simulate
+from slipplan.surfaces import SURFACES
+
+REPEATS = int(os.environ.get("SLIPPLAN_BENCH_REPEATS", "7"))
+
+
+def paper_problem(name: str) -> tuple[PlanningProblem, PlannerOptions]:
+    run = PAPER_RUNS[name]
+    basis = FourierBasis(run.order, run.horizon)
+    model = SlipModel(surface=SURFACES[run.surface])
+    problem = PlanningProblem(
+        model,
+        np.array(run.x0),
+        np.array(run.target),
+        basis,
+        basis.repeat(run.lambda0_per_wheel),
+        make_task(run.objective),
+    )
+    return problem, PlannerOptions(decay=run.decay, stop_rule="first")
+
+
+def median_time(fn, repeats=REPEATS) -> float:
+    fn()  # warm-up: JIT compilation or cache load
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def cold_process_s(cache_dir: str | None) -> float:
+    """Wall time of a new process that imports slipplan and runs one augmented simulation."""
+    code = (
+        "import numpy as np;from slipplan.basis import FourierBasis;from slipplan.model import SlipModel;"
+        "from slipplan.simulate import simulate;from slipplan.paper import PAPER_RUNS;r=PAPER_RUNS['fig3'];"
+        "b=FourierBasis(r.order,r.horizon);simulate(SlipModel(),b,b.repeat(r.lambda0_per_wheel),np.array(r.x0))"
+    )
+    env = dict(os.environ)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True, env=env)
+    return time.perf_counter() - t
+
+
+def main() -> None:
+    results: dict[str, float] = {}
+    problem, _ = paper_problem("fig3")
+    lam0 = problem.lambda0
+    results["augmented_simulation_ms"] = 1e3 * median_time(
+        lambda: simulate(problem.model, problem.basis, lam0, problem.x0)
+    )
+    results["state_only_simulation_ms"] = 1e3 * median_time(
+        lambda: simulate(problem.model, problem.basis, lam0, problem.x0, sensitivity=False)
+    )
+    problem, opts = paper_problem("fig3")
+    results["planning_fig3_s"] = median_time(lambda: plan(problem, opts), repeats=max(3, REPEATS // 2))
+    problems = [paper_problem(n) for n in PAPER_RUNS]
+    results["paper_runs_total_s"] = median_time(lambda: [plan(p, o) for p, o in problems], repeats=3)
+    results["cold_process_cached_s"] = statistics.median(cold_process_s(None) for _ in range(3))
+    with tempfile.TemporaryDirectory() as empty:
+        results["cold_process_uncached_s"] = cold_process_s(empty)
+    for key, value in results.items():
+        print(f"{key}: {value:.4g}")
+    out = Path(__file__).with_name("results.json")
+    out.write_text(json.dumps(results, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
