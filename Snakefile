@@ -1,0 +1,135 @@
+# slipplan: the paper's twelve runs, Table 3 and Figs. 3-10 (`snakemake --cores 2`),
+# and the study sweep (`snakemake --cores 2 study`).
+# Snakemake owns the paths; Hydra (conf/) owns the parameters. Rules only call slipplan's commands.
+import os
+import sys
+
+from slipplan.figures.paper import FIGURE_RUNS
+from slipplan.workflow import balanced_chunks, sweep_index
+
+BIN = os.path.dirname(sys.executable)  # the environment snakemake runs in holds the slipplan commands
+PAPER = sweep_index("paper")  # [{index, run_id, overrides, cost}] from conf/sweep/paper.yaml
+RUN_OF = {r["overrides"][-1].split("=", 1)[1]: r["run_id"] for r in PAPER}  # experiment -> run_id
+# Each job is a new process (~3 s of imports), so the twelve runs go in a few cost-balanced jobs.
+PAPER_JOBS = balanced_chunks(PAPER, int(config.get("paper_jobs", 3)))
+STUDY_CHUNKS = int(config.get("study_chunks", 24))
+RUN_FILES = ["summary.parquet", "trajectory.parquet", "iterations.parquet", "config.yaml"]
+
+wildcard_constraints:
+    figure="|".join(FIGURE_RUNS),
+    chunk=r"\d+",
+
+
+def figure_inputs(wildcards):
+    shown, overlay = FIGURE_RUNS[wildcards.figure]
+    runs = [RUN_OF[shown]] + ([RUN_OF[overlay]] if overlay else [])
+    return [f"results/runs/{r}/{f}" for r in runs for f in ("trajectory.parquet", "summary.parquet")]
+
+
+def figure_args(wildcards):
+    shown, overlay = FIGURE_RUNS[wildcards.figure]
+    args = f"--run results/runs/{RUN_OF[shown]}"
+    return args + (f" --overlay results/runs/{RUN_OF[overlay]}" if overlay else "")
+
+
+rule all:
+    input:
+        "results/summary.parquet",
+        expand("results/table3.{ext}", ext=["parquet", "csv", "md"]),
+        expand("paper_figures/{figure}.{ext}", figure=FIGURE_RUNS, ext=["png", "pdf"]),
+
+
+for number, job in enumerate(PAPER_JOBS):
+
+    rule:
+        name:
+            f"paper_runs_{number}"
+        output:
+            [f"results/runs/{r['run_id']}/{f}" for r in job for f in RUN_FILES],
+        log:
+            f"logs/runs/paper_runs_{number}.log",
+        params:
+            indices=",".join(str(r["index"]) for r in job),
+            expect=",".join(r["run_id"] for r in job),
+        shell:
+            "{BIN}/slipplan-batch --sweep paper --indices {params.indices} --expect {params.expect} "
+            "--output-root results/runs > {log} 2>&1"
+
+
+rule summary:
+    input:
+        [f"results/runs/{r['run_id']}/summary.parquet" for r in PAPER],
+    output:
+        "results/summary.parquet",
+    log:
+        "logs/summary.log",
+    shell:
+        "{BIN}/slipplan-aggregate summary --out {output} {input} > {log} 2>&1"
+
+
+rule table3:
+    input:
+        "results/summary.parquet",
+    output:
+        parquet="results/table3.parquet",
+        csv="results/table3.csv",
+        md=report("results/table3.md", category="Table 3"),
+    log:
+        "logs/table3.log",
+    shell:
+        "{BIN}/slipplan-aggregate table3 --summary {input} --out-prefix results/table3 > {log} 2>&1"
+
+
+rule figure:
+    input:
+        figure_inputs,
+    output:
+        png=report("paper_figures/{figure}.png", category="Figures"),
+        pdf="paper_figures/{figure}.pdf",
+    log:
+        "logs/figures/{figure}.log",
+    params:
+        runs=figure_args,
+    shell:
+        "{BIN}/slipplan-figure {wildcards.figure} {params.runs} --out paper_figures/{wildcards.figure} > {log} 2>&1"
+
+
+rule study:
+    input:
+        "results/study/summary.parquet",
+        "paper_figures/study_integrals.png",
+
+
+rule study_chunk:
+    output:
+        "results/study/chunks/{chunk}.parquet",
+    log:
+        "logs/study/chunk_{chunk}.log",
+    params:
+        chunks=STUDY_CHUNKS,
+    shell:
+        "{BIN}/slipplan-batch --sweep study --chunk {wildcards.chunk} --chunks {params.chunks} "
+        "--summary-out {output} > {log} 2>&1"
+
+
+rule study_summary:
+    input:
+        expand("results/study/chunks/{chunk}.parquet", chunk=range(STUDY_CHUNKS)),
+    output:
+        "results/study/summary.parquet",
+    log:
+        "logs/study/summary.log",
+    shell:
+        "{BIN}/slipplan-aggregate summary --out {output} {input} > {log} 2>&1"
+
+
+rule study_figure:
+    input:
+        "results/study/summary.parquet",
+    output:
+        png=report("paper_figures/study_integrals.png", category="Study"),
+        pdf="paper_figures/study_integrals.pdf",
+    log:
+        "logs/figures/study.log",
+    shell:
+        "{BIN}/slipplan-figure study --summary {input} --out paper_figures/study_integrals > {log} 2>&1"

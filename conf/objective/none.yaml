@@ -1,0 +1,2 @@
+# no secondary task (0S only)
+name: none

@@ -1,0 +1,37 @@
+"""``slipplan-figure``: draw a figure from stored results.
+
+slipplan-figure fig7 --run results/runs/<id> --overlay results/runs/<id0S> --out paper_figures/fig7
+slipplan-figure study --summary results/study/summary.parquet --out paper_figures/study_integrals
+"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(prog="slipplan-figure", description=__doc__)
+    ap.add_argument("figure", help="fig3 ... fig10, or study")
+    ap.add_argument("--run", help="the run directory the figure shows")
+    ap.add_argument("--overlay", help="a 0S run directory drawn dashed")
+    ap.add_argument("--summary", help="study summary Parquet (for `study`)")
+    ap.add_argument("--out", required=True, help="output stem; .png and .pdf are written")
+    args = ap.parse_args(argv)
+    if args.figure == "study":
+        import pandas as pd
+
+        from slipplan.figures.study import study_figure
+
+        study_figure(pd.read_parquet(args.summary), args.out)
+    else:
+        from slipplan.figures.paper import FIGURE_RUNS, draw
+
+        if args.figure not in FIGURE_RUNS:
+            ap.error(f"unknown figure {args.figure!r}; allowed: {', '.join(FIGURE_RUNS)}, study")
+        if not args.run:
+            ap.error("--run is required for a paper figure")
+        draw(args.figure, args.run, args.overlay, args.out)
+
+
+if __name__ == "__main__":
+    main()

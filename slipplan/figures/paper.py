@@ -1,0 +1,201 @@
+"""Figs. 3-10 of Zadarnowska (2016) from stored runs (trajectory.parquet + summary.parquet)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from slipplan.figures.style import BASELINE_STYLE, WHEEL_COLORS, caption, new_figure, panel_label, save
+
+#: figure -> (the run it shows, the run overlaid for comparison or None)
+FIGURE_RUNS = {
+    "fig3": ("fig3", None),
+    "fig4": ("fig4", None),
+    "fig5": ("fig5", None),
+    "fig6": ("fig6", None),
+    "fig7": ("table3_1a_energy", "table3_1a"),
+    "fig8": ("table3_1b_energy", "table3_1b"),
+    "fig9": ("table3_2a_slip", "table3_2a"),
+    "fig10": ("table3_2b_slip", "table3_2b"),
+}
+SURFACE_NAMES = {
+    "asphalt_dry": "dry asphalt",
+    "asphalt_wet": "wet asphalt",
+    "cobblestones_wet": "wet cobblestones",
+    "snow": "snow",
+}
+START_UP = 0.01  # fraction of T left out when scaling the slip axes (the start-up from rest has |s_L| ~ 1)
+N_HEADINGS = 14  # orientation marks along the path
+MODE_MERGE = 0.05  # [m] mode changes closer than this along the path share a label
+
+
+def load_run(run_dir: str | Path) -> tuple[pd.DataFrame, pd.Series]:
+    run_dir = Path(run_dir)
+    return pd.read_parquet(run_dir / "trajectory.parquet"), pd.read_parquet(run_dir / "summary.parquet").iloc[
+        0
+    ]
+
+
+def _label(summary: pd.Series) -> str:
+    return (
+        "0S + 1S" + ("_en" if summary["objective"] == "energy" else "_slip")
+        if summary["objective"] != "none"
+        else "0S"
+    )
+
+
+def _caption_text(figure: str, s: pd.Series, base: pd.Series | None) -> str:
+    yd = ", ".join(f"{v:.3g}" for v in s["y_target"])
+    text = (
+        f"{figure.replace('fig', 'Fig. ')}: {SURFACE_NAMES.get(s['surface'], s['surface'])}, y_d = ({yd}), "
+        f"T = {s['T']:g} s, objective {s['objective']}, stop rule {s['stop_rule']}; run {s['run_id']}"
+    )
+    if base is not None:
+        text += f"; dashed: 0S run {base['run_id']}"
+    return text + f". Slip axes leave out t < {START_UP:g} T (start-up from rest)."
+
+
+def _after_start(tr: pd.DataFrame) -> pd.DataFrame:
+    return tr[tr["t"] > START_UP * tr["t"].max()]
+
+
+def draw_path(ax, tr, *, headings=True, modes=False, style=None, label=None):
+    ax.plot(tr["x"], tr["y"], color="k", label=label, **(style or {}))
+    if headings:
+        idx = np.linspace(0, len(tr) - 1, N_HEADINGS).astype(int)
+        th = tr["theta"].to_numpy()[idx]
+        ax.quiver(
+            tr["x"].to_numpy()[idx],
+            tr["y"].to_numpy()[idx],
+            np.cos(th),
+            np.sin(th),
+            angles="xy",
+            scale_units="width",
+            scale=18,
+            width=0.004,
+            color="tab:green",
+            label="orientation",
+        )
+    if modes:
+        _mark_modes(ax, tr)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+
+
+def _mark_modes(ax, tr):
+    """Write (wheel 1, wheel 2) modes, b = braking, d = driving, where the pair changes (as in Fig. 6).
+
+    Changes less than MODE_MERGE apart along the path (the start-up from rest switches
+    within a microsecond) share one label: "(b,b)>(b,d)>(d,d)".
+    """
+    code = (tr["mode1"].astype(str).str[0] + "," + tr["mode2"].astype(str).str[0]).to_numpy()
+    change = np.flatnonzero(code[1:] != code[:-1]) + 1
+    labels: list[list] = []  # [x, y, text]
+    for j in [0, *change]:
+        x, y = float(tr["x"].iloc[j]), float(tr["y"].iloc[j])
+        if labels and np.hypot(x - labels[-1][0], y - labels[-1][1]) < MODE_MERGE:
+            labels[-1][2] += f">({code[j]})"
+        else:
+            labels.append([x, y, f"({code[j]})"])
+    for x, y, text in labels:
+        ax.annotate(text, (x, y), xytext=(4, 6), textcoords="offset points", fontsize=7, color="tab:purple")
+        ax.plot(x, y, "o", ms=3, color="tab:purple")
+
+
+def draw_pair(ax, tr, cols, names, unit, style=None, suffix=""):
+    for col, name, color in zip(cols, names, WHEEL_COLORS, strict=True):
+        ax.plot(tr["t"], tr[col], color=color, label=f"{name}{suffix}", **(style or {}))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(unit)
+
+
+def _scale_to(ax, frames, cols):
+    vals = np.concatenate([_after_start(f)[c].to_numpy() for f in frames for c in cols])
+    lo, hi = np.nanmin(vals), np.nanmax(vals)
+    pad = 0.08 * (hi - lo if hi > lo else max(abs(hi), 1e-6))
+    ax.set_ylim(lo - pad, hi + pad)
+
+
+def six_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
+    """Figs. 3-8: (a) path, (b) orientation, (c) controls, (d) s_L, (e) s_S, (f) velocities."""
+    tr, s = load_run(run_dir)
+    base_tr, base_s = load_run(base_dir) if base_dir else (None, None)
+    fig, ax = new_figure(3, 2)
+    frames = [tr] + ([base_tr] if base_dir else [])
+    draw_path(ax[0], tr, modes=figure == "fig6", label=_label(s))
+    if base_dir:
+        draw_path(ax[0], base_tr, headings=False, style=BASELINE_STYLE, label=_label(base_s))
+    ax[0].legend(loc="best")
+    panel_label(ax[0], "a", "platform path X-Y")
+    ax[1].plot(tr["t"], tr["theta"], color="k", label=_label(s))
+    if base_dir:
+        ax[1].plot(base_tr["t"], base_tr["theta"], color="k", label=_label(base_s), **BASELINE_STYLE)
+        ax[1].legend()
+    ax[1].set_xlabel("t [s]")
+    ax[1].set_ylabel("theta [rad]")
+    panel_label(ax[1], "b", "orientation")
+    for k, (cols, names, unit, title) in enumerate(
+        [
+            (("u1", "u2"), ("u1", "u2"), "u [Nm]", "controls"),
+            (("s_L1", "s_L2"), ("s_L1", "s_L2"), "s_L [-]", "longitudinal wheel slips"),
+            (("s_S1", "s_S2"), ("s_S1", "s_S2"), "s_S [-]", "lateral wheel slips (slides)"),
+        ]
+    ):
+        a = ax[2 + k]
+        draw_pair(a, tr, cols, names, unit)
+        if base_dir:
+            draw_pair(a, base_tr, cols, names, unit, style=BASELINE_STYLE, suffix=" (0S)")
+        if k > 0:
+            _scale_to(a, frames, cols)
+        a.legend(ncol=2)
+        panel_label(a, "cde"[k], title)
+    for col, name, color in (
+        ("dx", "dx/dt [m/s]", "tab:blue"),
+        ("dy", "dy/dt [m/s]", "tab:red"),
+        ("dtheta", "dtheta/dt [rad/s]", "tab:green"),
+    ):
+        ax[5].plot(tr["t"], tr[col], color=color, label=name)
+    ax[5].set_xlabel("t [s]")
+    ax[5].set_ylabel("velocity")
+    ax[5].legend(ncol=3)
+    panel_label(ax[5], "f", "platform velocities")
+    caption(fig, _caption_text(figure, s, base_s))
+    return save(fig, out_stem or figure)
+
+
+def four_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
+    """Figs. 9-10: (a) path, (b) controls, (c) s_L, (d) s_S; the 0S run dashed."""
+    tr, s = load_run(run_dir)
+    base_tr, base_s = load_run(base_dir) if base_dir else (None, None)
+    fig, ax = new_figure(2, 2, height=7.0)
+    frames = [tr] + ([base_tr] if base_dir else [])
+    draw_path(ax[0], tr, label=_label(s))
+    if base_dir:
+        draw_path(ax[0], base_tr, headings=False, style=BASELINE_STYLE, label=_label(base_s))
+    ax[0].legend(loc="best")
+    panel_label(ax[0], "a", "platform path X-Y")
+    for k, (cols, unit, title) in enumerate(
+        [
+            (("u1", "u2"), "u [Nm]", "controls"),
+            (("s_L1", "s_L2"), "s_L [-]", "longitudinal wheel slips"),
+            (("s_S1", "s_S2"), "s_S [-]", "lateral wheel slips (slides)"),
+        ]
+    ):
+        a = ax[1 + k]
+        draw_pair(a, tr, cols, cols, unit, suffix=f" ({_label(s)})")
+        if base_dir:
+            draw_pair(a, base_tr, cols, cols, unit, style=BASELINE_STYLE, suffix=" (0S)")
+        if k > 0:
+            _scale_to(a, frames, cols)
+        a.legend(ncol=2)
+        panel_label(a, "bcd"[k], title)
+    caption(fig, _caption_text(figure, s, base_s))
+    return save(fig, out_stem or figure)
+
+
+def draw(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
+    fn = four_panel if figure in ("fig9", "fig10") else six_panel
+    return fn(figure, run_dir, base_dir, out_stem)

@@ -1,0 +1,45 @@
+"""The study figure: the four integrals, iterations and convergence across surfaces and orders."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from slipplan.figures.style import caption, new_figure, save
+from slipplan.surfaces import SURFACES
+
+PANELS = (
+    ("energy_int", "1/2 int u^T u [N^2 m^2 s]", True),
+    ("slip_int", "int |A w_dot|^2 [m^2/s]", True),
+    ("motion_int", "int v^T v [m^2/s]", False),
+    ("smooth_int", "int v_dot^T v_dot [m^2/s^3]", True),
+    ("iterations", "iterations", False),
+    ("converged", "converged fraction", False),
+)
+
+
+def study_figure(summary: pd.DataFrame, out_stem) -> list[str]:
+    """Median over scenarios and decay rates of each quantity, by surface, one line per (objective, order)."""
+    fig, ax = new_figure(2, 3, width=13, height=7.5)
+    surfaces = [s for s in SURFACES if s in set(summary["surface"])]
+    xs = np.arange(len(surfaces))
+    df = summary.assign(converged=summary["converged"].astype(float))
+    for (objective, order), grp in df.groupby(["objective", "fourier_order"], sort=True):
+        conv = grp[grp["converged"] > 0]
+        for a, (col, label, log) in zip(ax, PANELS, strict=True):
+            src = grp if col in ("iterations", "converged") else conv
+            med = src.groupby("surface")[col].median().reindex(surfaces)
+            a.plot(xs, med.to_numpy(), marker="o", ms=3, label=f"{objective}, p={order}")
+            a.set_ylabel(label)
+            if log:
+                a.set_yscale("log")
+    for a in ax:
+        a.set_xticks(xs, surfaces, rotation=35, ha="right")
+    ax[0].legend(ncol=3, fontsize=6)
+    n, n_conv = len(df), int(df["converged"].sum())
+    caption(
+        fig,
+        f"Study sweep: {n} runs, {n_conv} converged; integrals are medians over converged runs "
+        "(scenarios task_park, task_turn and both decay pairs pooled).",
+    )
+    return save(fig, out_stem)

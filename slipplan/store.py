@@ -1,0 +1,214 @@
+"""Parquet results with provenance, written atomically (the run/IO layer).
+
+Per run, ``<root>/<run_id>/``: trajectory.parquet, iterations.parquet,
+summary.parquet (one row) and the resolved config.yaml.  Every Parquet file
+carries ``slipplan`` provenance JSON in its schema metadata.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import importlib.metadata as md
+import json
+import os
+import platform
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from slipplan.planner import PlanResult
+from slipplan.sensitivity import INTEGRAL_NAMES
+
+PACKAGES = (
+    "slipplan",
+    "numpy",
+    "scipy",
+    "numba",
+    "pandas",
+    "pyarrow",
+    "hydra-core",
+    "omegaconf",
+    "matplotlib",
+)
+PROVENANCE_KEY = b"slipplan"
+MODES = pd.CategoricalDtype(["braking", "driving"])
+TRAJECTORY_COLUMNS = (
+    "run_id t x y theta phi1 phi2 dx dy dtheta dphi1 dphi2 u1 u2 s_L1 s_L2 s_S1 s_S2 mode1 mode2 v".split()
+)
+ITERATION_COLUMNS = "run_id k error_norm secondary_value step_norm cond_G n_steps wall_s".split()
+
+
+def git_commit() -> str:
+    """HEAD of the checkout this package lives in, '+dirty' if it has changes; 'unknown' outside git."""
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True
+        )
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--", "slipplan", "conf"],
+            cwd=here.parent,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+
+
+def provenance(resolved: dict) -> dict:
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = md.version(name)
+        except md.PackageNotFoundError:
+            versions[name] = "not installed"
+    return {
+        "config": resolved,
+        "slipplan_version": versions["slipplan"],
+        "git_commit": git_commit(),
+        "packages": versions,
+        "python": platform.python_version(),
+        "created": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+    }
+
+
+def read_provenance(path: str | Path) -> dict:
+    """The provenance dict stored in a Parquet file by :func:`write_parquet`."""
+    return json.loads(pq.read_schema(path).metadata[PROVENANCE_KEY])
+
+
+def write_parquet(df: pd.DataFrame, path: Path, meta: dict) -> None:
+    """Write ``df`` with ``meta`` in the schema metadata; temporary file, then rename."""
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), PROVENANCE_KEY: json.dumps(meta)})
+    write_atomic(path, lambda tmp: pq.write_table(table, tmp))
+
+
+def write_atomic(path: Path, writer) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        writer(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_radius: float) -> pd.DataFrame:
+    """The final plan's trajectory in the paper's original coordinates (theta, phi_i in rad)."""
+    tr = result.trajectory
+    x, n = tr.x, tr.t.size
+    modes = np.where(tr.driving, "driving", "braking")
+    cols = {
+        "run_id": pd.Series([run_id] * n, dtype="string"),
+        "t": tr.t,
+        "x": x[:, 0],
+        "y": x[:, 1],
+        "theta": x[:, 2] / half_axle,
+        "phi1": x[:, 3] / wheel_radius,
+        "phi2": x[:, 4] / wheel_radius,
+        "dx": x[:, 5],
+        "dy": x[:, 6],
+        "dtheta": x[:, 7] / half_axle,
+        "dphi1": x[:, 8] / wheel_radius,
+        "dphi2": x[:, 9] / wheel_radius,
+        "u1": tr.u[:, 0],
+        "u2": tr.u[:, 1],
+        "s_L1": tr.s_long[:, 0],
+        "s_L2": tr.s_long[:, 1],
+        "s_S1": tr.s_lat[:, 0],
+        "s_S2": tr.s_lat[:, 1],
+        "mode1": pd.Categorical(modes[:, 0], dtype=MODES),
+        "mode2": pd.Categorical(modes[:, 1], dtype=MODES),
+        "v": np.hypot(x[:, 5], x[:, 6]),
+    }
+    return pd.DataFrame(cols)[TRAJECTORY_COLUMNS]
+
+
+def iterations_frame(run_id: str, result: PlanResult) -> pd.DataFrame:
+    rows = [
+        (run_id, it.k, it.error_norm, it.secondary_value, it.step_norm, it.cond_G, it.n_steps, it.wall_s)
+        for it in result.log
+    ]
+    df = pd.DataFrame(rows, columns=ITERATION_COLUMNS)
+    return df.astype({"run_id": "string", "k": "int64", "n_steps": "int64"})
+
+
+def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
+    """One row: what was asked, what came out, the four integrals of Table 3."""
+    p, o = spec.problem, spec.options
+    integrals = (
+        result.trajectory.integrals if result.trajectory.success else dict.fromkeys(INTEGRAL_NAMES, np.nan)
+    )
+    row = {
+        "run_id": spec.run_id,
+        "experiment": spec.experiment,
+        "surface": spec.surface,
+        "scenario": spec.scenario,
+        "objective": spec.objective,
+        "stop_rule": o.stop_rule,
+        "fourier_order": p.basis.order,
+        "decay0": float(o.decay[0]),
+        "decay1": float(o.decay[1]),
+        "T": p.basis.horizon,
+        "x0": [float(v) for v in p.x0],
+        "y_target": [float(v) for v in p.target],
+        "lambda0": [float(v) for v in p.lambda0],
+        "lambda": [float(v) for v in result.lam],
+        "y_final": [float(v) for v in result.y_final],
+        "status": result.status.name,
+        "message": result.message,
+        "converged": result.converged,
+        "iterations": result.iterations,
+        "final_error": result.final_error,
+        **{k: float(integrals[k]) for k in INTEGRAL_NAMES},
+        "n_switches": len(result.trajectory.switches),
+        "wall_s": result.wall_s,
+    }
+    df = pd.DataFrame([row])
+    return df.astype(
+        {
+            c: "string"
+            for c in (
+                "run_id",
+                "experiment",
+                "surface",
+                "scenario",
+                "objective",
+                "stop_rule",
+                "status",
+                "message",
+            )
+        }
+    )
+
+
+def write_run(spec, result: PlanResult, root: Path) -> Path:
+    """Write a run's four files into ``root/run_id``; the summary last, as the completion mark."""
+    out = Path(root) / spec.run_id
+    meta = provenance(spec.resolved)
+    robot = spec.problem.model.robot
+    write_parquet(
+        trajectory_frame(spec.run_id, result, robot.half_axle, robot.wheel_radius),
+        out / "trajectory.parquet",
+        meta,
+    )
+    write_parquet(iterations_frame(spec.run_id, result), out / "iterations.parquet", meta)
+    write_atomic(out / "config.yaml", lambda tmp: Path(tmp).write_text(_yaml(spec.resolved)))
+    write_parquet(summary_frame(spec, result), out / "summary.parquet", meta)
+    return out
+
+
+def _yaml(data: dict) -> str:
+    from omegaconf import OmegaConf  # only for dumping plain data as YAML
+
+    return OmegaConf.to_yaml(OmegaConf.create(data))

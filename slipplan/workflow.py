@@ -1,0 +1,100 @@
+"""What the Snakefile and slipplan-batch need from the configs: the runs of a sweep.
+
+The grid is read from conf/sweep/<name>.yaml's ``hydra.sweeper.params`` with
+Hydra's own override parser, so Hydra and Snakemake cannot disagree about it.
+Composing a config costs ~0.3 s, so the run index of a sweep (run_id, overrides,
+cost hint) is cached on disk, keyed by a hash of conf/ and of this package's
+config code; any change there recomputes it.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import heapq
+import itertools
+import json
+from pathlib import Path
+
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from hydra.core.override_parser.overrides_parser import OverridesParser
+
+from slipplan.config import register_configs, run_id
+
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+INDEX_DIR = Path(".snakemake") / "slipplan-index"
+SECONDARY_COST = 15  # a stop_rule=secondary run with a secondary task takes ~15x the iterations
+
+
+def compose_run(overrides: list[str], return_hydra_config: bool = False):
+    """The config of conf/config.yaml with ``overrides``, as ``slipplan`` would see it."""
+    _initialize()
+    return compose(config_name="config", overrides=list(overrides), return_hydra_config=return_hydra_config)
+
+
+@functools.cache
+def _initialize() -> None:
+    register_configs()
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3")  # stays initialized
+
+
+@functools.cache
+def sweep_overrides(name: str) -> list[list[str]]:
+    """One override list per run of conf/sweep/<name>.yaml, in Hydra's BasicSweeper order."""
+    cfg = compose_run([f"+sweep={name}"], return_hydra_config=True)
+    params = cfg.hydra.sweeper.params or {}
+    parsed = OverridesParser.create().parse_overrides([f"{k}={v}" for k, v in params.items()])
+    axes = [[f"{o.get_key_element()}={v}" for v in o.sweep_string_iterator()] for o in parsed]
+    return [[f"+sweep={name}", *combo] for combo in itertools.product(*axes)]
+
+
+def cost_hint(cfg) -> float:
+    """A relative cost: horizon x number of parameters, more for a long secondary phase."""
+    n_params = 2 * (2 * cfg.basis.order + 1)
+    slow = cfg.planner.stop_rule.name == "secondary" and cfg.objective.name.name != "none"
+    return cfg.scenario.T * n_params * (SECONDARY_COST if slow else 1)
+
+
+def _conf_hash() -> str:
+    h = hashlib.sha256()
+    for path in sorted(CONF_DIR.rglob("*.yaml")) + [Path(__file__).with_name("config.py")]:
+        h.update(str(path.relative_to(CONF_DIR.parent)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+@functools.cache
+def sweep_index(name: str) -> list[dict]:
+    """[{index, run_id, overrides, cost}] for every run of a sweep (cached on disk)."""
+    cache = INDEX_DIR / f"{name}-{_conf_hash()}.json"
+    if cache.exists():
+        return json.loads(cache.read_text())
+    index = []
+    for i, overrides in enumerate(sweep_overrides(name)):
+        cfg = compose_run(overrides)
+        index.append({"index": i, "run_id": run_id(cfg), "overrides": overrides, "cost": cost_hint(cfg)})
+    ids = [r["run_id"] for r in index]
+    if len(set(ids)) != len(ids):
+        raise ValueError(f"sweep {name!r}: two runs resolve to the same config")
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    cache.write_text(json.dumps(index))
+    return index
+
+
+def sweep_runs(name: str) -> dict[str, list[str]]:
+    """run_id -> overrides for every run of a sweep."""
+    return {r["run_id"]: r["overrides"] for r in sweep_index(name)}
+
+
+def balanced_chunks(index: list[dict], n_chunks: int) -> list[list[dict]]:
+    """Longest-processing-time-first assignment of runs to ``n_chunks`` jobs by cost hint."""
+    heap = [(0.0, k) for k in range(n_chunks)]
+    chunks: list[list[dict]] = [[] for _ in range(n_chunks)]
+    for run in sorted(index, key=lambda r: (-r["cost"], r["index"])):
+        load, k = heapq.heappop(heap)
+        chunks[k].append(run)
+        heapq.heappush(heap, (load + run["cost"], k))
+    return [sorted(c, key=lambda r: r["index"]) for c in chunks if c]
