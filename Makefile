@@ -11,12 +11,13 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -r requirements.lock
 	$(BIN)/pip install --quiet --no-deps -e .
+	$(BIN)/python -m slipplan.demo  # compiles the numba kernels into their on-disk cache (~20 s, once)
 	touch $(STAMP)
 
 install: $(STAMP)
 
 reproduce: $(STAMP)
-	$(BIN)/python -m slipplan.demo
+	$(BIN)/snakemake --cores 2
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -2,17 +2,20 @@
 # and the study sweep (`snakemake --cores 2 study`).
 # Snakemake owns the paths; Hydra (conf/) owns the parameters. Rules only call slipplan's commands.
 import os
+from pathlib import Path
 import sys
 
 from slipplan.figures.paper import FIGURE_RUNS
 from slipplan.workflow import balanced_chunks, sweep_index
 
 BIN = os.path.dirname(sys.executable)  # the environment snakemake runs in holds the slipplan commands
-PAPER = sweep_index("paper")  # [{index, run_id, overrides, cost}] from conf/sweep/paper.yaml
+SWEEP = config.get("sweep", "paper")  # conf/sweep/<SWEEP>.yaml; "ci" is a two-run test workflow
+PAPER = sweep_index(SWEEP)  # [{index, run_id, overrides, cost}]
 RUN_OF = {r["overrides"][-1].split("=", 1)[1]: r["run_id"] for r in PAPER}  # experiment -> run_id
 # Each job is a new process (~3 s of imports), so the twelve runs go in a few cost-balanced jobs.
 PAPER_JOBS = balanced_chunks(PAPER, int(config.get("paper_jobs", 3)))
 STUDY_CHUNKS = int(config.get("study_chunks", 24))
+FIGURE_CODE = sorted(str(p) for p in Path(workflow.basedir, "slipplan", "figures").glob("*.py"))
 RUN_FILES = ["summary.parquet", "trajectory.parquet", "iterations.parquet", "config.yaml"]
 
 wildcard_constraints:
@@ -48,11 +51,15 @@ for number, job in enumerate(PAPER_JOBS):
             [f"results/runs/{r['run_id']}/{f}" for r in job for f in RUN_FILES],
         log:
             f"logs/runs/paper_runs_{number}.log",
+        conda:
+            "envs/slipplan.yaml"
         params:
+            bin=BIN,
+            sweep=SWEEP,
             indices=",".join(str(r["index"]) for r in job),
             expect=",".join(r["run_id"] for r in job),
         shell:
-            "{BIN}/slipplan-batch --sweep paper --indices {params.indices} --expect {params.expect} "
+            "{params.bin}/slipplan-batch --sweep {params.sweep} --indices {params.indices} --expect {params.expect} "
             "--output-root results/runs > {log} 2>&1"
 
 
@@ -63,8 +70,12 @@ rule summary:
         "results/summary.parquet",
     log:
         "logs/summary.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
     shell:
-        "{BIN}/slipplan-aggregate summary --out {output} {input} > {log} 2>&1"
+        "{params.bin}/slipplan-aggregate summary --out {output} {input} > {log} 2>&1"
 
 
 rule table3:
@@ -76,22 +87,30 @@ rule table3:
         md=report("results/table3.md", category="Table 3"),
     log:
         "logs/table3.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
     shell:
-        "{BIN}/slipplan-aggregate table3 --summary {input} --out-prefix results/table3 > {log} 2>&1"
+        "{params.bin}/slipplan-aggregate table3 --summary {input} --out-prefix results/table3 > {log} 2>&1"
 
 
 rule figure:
     input:
         figure_inputs,
+        code=FIGURE_CODE,
     output:
         png=report("paper_figures/{figure}.png", category="Figures"),
         pdf="paper_figures/{figure}.pdf",
     log:
         "logs/figures/{figure}.log",
+    conda:
+        "envs/slipplan.yaml"
     params:
+        bin=BIN,
         runs=figure_args,
     shell:
-        "{BIN}/slipplan-figure {wildcards.figure} {params.runs} --out paper_figures/{wildcards.figure} > {log} 2>&1"
+        "{params.bin}/slipplan-figure {wildcards.figure} {params.runs} --out paper_figures/{wildcards.figure} > {log} 2>&1"
 
 
 rule study:
@@ -105,10 +124,13 @@ rule study_chunk:
         "results/study/chunks/{chunk}.parquet",
     log:
         "logs/study/chunk_{chunk}.log",
+    conda:
+        "envs/slipplan.yaml"
     params:
+        bin=BIN,
         chunks=STUDY_CHUNKS,
     shell:
-        "{BIN}/slipplan-batch --sweep study --chunk {wildcards.chunk} --chunks {params.chunks} "
+        "{params.bin}/slipplan-batch --sweep study --chunk {wildcards.chunk} --chunks {params.chunks} "
         "--summary-out {output} > {log} 2>&1"
 
 
@@ -119,17 +141,26 @@ rule study_summary:
         "results/study/summary.parquet",
     log:
         "logs/study/summary.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
     shell:
-        "{BIN}/slipplan-aggregate summary --out {output} {input} > {log} 2>&1"
+        "{params.bin}/slipplan-aggregate summary --out {output} {input} > {log} 2>&1"
 
 
 rule study_figure:
     input:
-        "results/study/summary.parquet",
+        summary="results/study/summary.parquet",
+        code=FIGURE_CODE,
     output:
         png=report("paper_figures/study_integrals.png", category="Study"),
         pdf="paper_figures/study_integrals.pdf",
     log:
         "logs/figures/study.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
     shell:
-        "{BIN}/slipplan-figure study --summary {input} --out paper_figures/study_integrals > {log} 2>&1"
+        "{params.bin}/slipplan-figure study --summary {input.summary} --out paper_figures/study_integrals > {log} 2>&1"

@@ -34,6 +34,7 @@ class StopRule(enum.Enum):
 class FrictionTail(enum.Enum):
     saturate = "saturate"
     zero = "zero"
+    literal = "literal"
 
 
 class Objective(enum.Enum):

@@ -14,7 +14,7 @@ from slipplan.robot import PIONEER_2DX, Robot
 from slipplan.surfaces import SURFACES, Surface
 
 #: What the Burckhardt curve does past its maximum (READING.md, "turns negative").
-FRICTION_TAILS = ("saturate", "zero")
+FRICTION_TAILS = ("saturate", "zero", "literal")
 
 #: Index of each packed parameter in the array the numba kernels receive.
 (
@@ -58,7 +58,8 @@ class SlipModel:
         from the contact-velocity frame (v_W >> eps) to the wheel frame (v_W = 0).
     friction_tail : {"saturate", "zero"}
         "saturate": mu = mu(s*) beyond the curve's maximum s*; "zero": the literal
-        curve, clamped at 0 where it turns negative.
+        curve, clamped at 0 where it turns negative; "literal": Eq. 4 as printed,
+        negative beyond s ~ c1/c3 (not dissipative there: for comparison only).
     energy_weight : (float, float)
         Diagonal of Gamma in the energy integral 1/2 int u^T Gamma u (Eq. 36).
     """

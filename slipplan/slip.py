@@ -44,6 +44,7 @@ from slipplan.model import (
 
 TAIL_SATURATE = 0  # index of "saturate" in slipplan.model.FRICTION_TAILS
 TAIL_ZERO = 1
+TAIL_LITERAL = 2  # Eq. 4 as printed, negative past c1/c3: not dissipative there
 SERIES_SWITCH = 1e-4  # below c2*s, (1 - exp(-x))/x by its Taylor series (error < 1e-17)
 
 

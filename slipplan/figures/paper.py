@@ -171,6 +171,7 @@ def four_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
     tr, s = load_run(run_dir)
     base_tr, base_s = load_run(base_dir) if base_dir else (None, None)
     fig, ax = new_figure(2, 2, height=7.0)
+    fig.subplots_adjust(bottom=0.13)
     frames = [tr] + ([base_tr] if base_dir else [])
     draw_path(ax[0], tr, label=_label(s))
     if base_dir:

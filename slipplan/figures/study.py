@@ -20,7 +20,8 @@ PANELS = (
 
 def study_figure(summary: pd.DataFrame, out_stem) -> list[str]:
     """Median over scenarios and decay rates of each quantity, by surface, one line per (objective, order)."""
-    fig, ax = new_figure(2, 3, width=13, height=7.5)
+    fig, ax = new_figure(2, 3, width=13, height=8.0)
+    fig.subplots_adjust(bottom=0.17, hspace=0.55, left=0.07)
     surfaces = [s for s in SURFACES if s in set(summary["surface"])]
     xs = np.arange(len(surfaces))
     df = summary.assign(converged=summary["converged"].astype(float))
@@ -33,8 +34,9 @@ def study_figure(summary: pd.DataFrame, out_stem) -> list[str]:
             a.set_ylabel(label)
             if log:
                 a.set_yscale("log")
-    for a in ax:
+    for a, (_, label, _) in zip(ax, PANELS, strict=True):
         a.set_xticks(xs, surfaces, rotation=35, ha="right")
+        a.set_title(label.split(" [")[0] + " by surface (Table 2)", loc="left")
     ax[0].legend(ncol=3, fontsize=6)
     n, n_conv = len(df), int(df["converged"].sum())
     caption(
