@@ -15,32 +15,14 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
-from slipplan.basis import FourierBasis
-from slipplan.model import SlipModel
-from slipplan.objectives import make_task
-from slipplan.paper import PAPER_RUNS
-from slipplan.planner import PlannerOptions, PlanningProblem, plan
+from slipplan.paper import PAPER_RUNS, planning_problem
+from slipplan.planner import plan
 from slipplan.simulate import simulate
-from slipplan.surfaces import SURFACES
 
 REPEATS = int(os.environ.get("SLIPPLAN_BENCH_REPEATS", "7"))
 
 
-def paper_problem(name: str) -> tuple[PlanningProblem, PlannerOptions]:
-    run = PAPER_RUNS[name]
-    basis = FourierBasis(run.order, run.horizon)
-    model = SlipModel(surface=SURFACES[run.surface])
-    problem = PlanningProblem(
-        model,
-        np.array(run.x0),
-        np.array(run.target),
-        basis,
-        basis.repeat(run.lambda0_per_wheel),
-        make_task(run.objective),
-    )
-    return problem, PlannerOptions(decay=run.decay, stop_rule="first")
+paper_problem = planning_problem
 
 
 def median_time(fn, repeats=REPEATS) -> float:

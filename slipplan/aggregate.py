@@ -20,7 +20,7 @@ def combine(paths: list[str]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
-def _meta(inputs: list[str]) -> dict:
+def inputs_provenance(inputs: list[str]) -> dict:
     meta = provenance({"inputs": [str(p) for p in inputs]})
     meta["input_commits"] = sorted({read_provenance(p)["git_commit"] for p in inputs})
     return meta
@@ -38,11 +38,11 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     if args.cmd == "summary":
         df = combine(args.inputs).sort_values("run_id", kind="stable", ignore_index=True)
-        write_parquet(df, Path(args.out), _meta(args.inputs))
+        write_parquet(df, Path(args.out), inputs_provenance(args.inputs))
     else:
         table = comparison(pd.read_parquet(args.summary))
         prefix = Path(args.out_prefix)
-        write_parquet(table, prefix.with_suffix(".parquet"), _meta([args.summary]))
+        write_parquet(table, prefix.with_suffix(".parquet"), inputs_provenance([args.summary]))
         write_atomic(prefix.with_suffix(".csv"), lambda tmp: table.to_csv(tmp, index=False))
         write_atomic(prefix.with_suffix(".md"), lambda tmp: Path(tmp).write_text(to_markdown(table)))
 

@@ -93,10 +93,10 @@ def batch_main(argv: list[str] | None = None) -> None:
             execute(spec, root)
         done.append(str(stored))
     if args.summary_out:
-        from slipplan.aggregate import _meta, combine
+        from slipplan.aggregate import combine, inputs_provenance
         from slipplan.store import write_parquet
 
-        write_parquet(combine(done), Path(args.summary_out), _meta(done))
+        write_parquet(combine(done), Path(args.summary_out), inputs_provenance(done))
 
 
 if __name__ == "__main__":

@@ -84,6 +84,7 @@ class ScenarioConf:
 @dataclass
 class ObjectiveConf:
     name: Objective = Objective.none
+    decay1: float = 0.0  # gamma1 used when planner.decay[1] is null (the paper's value for this task)
 
 
 @dataclass
@@ -96,7 +97,7 @@ class BasisConf:
 
 @dataclass
 class PlannerConf:
-    decay: list[float] = field(default_factory=lambda: [0.5, 0.0])
+    decay: list[float | None] = field(default_factory=lambda: [0.5, None])  # [gamma0, gamma1|null]
     tol: float = 1e-4
     max_iter: int = 200
     stop_rule: StopRule = StopRule.first
@@ -191,7 +192,11 @@ def to_run_spec(cfg: DictConfig) -> RunSpec:
     )
     _require(b["order"] >= 0, "basis.order", f"must be an integer >= 0, got {b['order']}")
     _require(len(pl["decay"]) == 2, "planner.decay", "needs [gamma0, gamma1]")
-    _require(pl["decay"][0] > 0 and pl["decay"][1] >= 0, "planner.decay", "needs gamma0 > 0, gamma1 >= 0")
+    gamma0, gamma1 = pl["decay"]
+    gamma1 = d["objective"]["decay1"] if gamma1 is None else gamma1
+    _require(
+        gamma0 is not None and gamma0 > 0 and gamma1 >= 0, "planner.decay", "needs gamma0 > 0, gamma1 >= 0"
+    )
     _require(pl["tol"] > 0, "planner.tol", f"must be > 0, got {pl['tol']}")
     _require(pl["max_iter"] >= 1, "planner.max_iter", "must be >= 1")
     _require(0 < pl["rtol"] < 1 and pl["atol"] > 0, "planner.rtol", "needs 0 < rtol < 1 and atol > 0")
@@ -226,7 +231,7 @@ def to_run_spec(cfg: DictConfig) -> RunSpec:
         make_task(d["objective"]["name"], model.energy_weight),
     )
     options = PlannerOptions(
-        decay=tuple(pl["decay"]),
+        decay=(float(gamma0), float(gamma1)),
         tol=pl["tol"],
         max_iter=pl["max_iter"],
         stop_rule=pl["stop_rule"],

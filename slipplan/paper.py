@@ -86,3 +86,27 @@ TABLE3: dict[str, tuple[float, float, float, float]] = {
     "table3_2b": (6.29, 3.17e-2, 23.56, 31.49),
     "table3_2b_slip": (6.17, 2.76e-2, 23.93, 31.93),
 }
+
+
+def planning_problem(name: str, **model_options):
+    """The paper's run ``name`` as a (PlanningProblem, PlannerOptions) pair, stop rule ``first``."""
+    import numpy as np
+
+    from slipplan.basis import FourierBasis
+    from slipplan.model import SlipModel
+    from slipplan.objectives import make_task
+    from slipplan.planner import PlannerOptions, PlanningProblem
+    from slipplan.surfaces import SURFACES
+
+    run = PAPER_RUNS[name]
+    basis = FourierBasis(run.order, run.horizon)
+    model = SlipModel(surface=SURFACES[run.surface], **model_options)
+    problem = PlanningProblem(
+        model,
+        np.array(run.x0),
+        np.array(run.target),
+        basis,
+        basis.repeat(run.lambda0_per_wheel),
+        make_task(run.objective, model.energy_weight),
+    )
+    return problem, PlannerOptions(decay=run.decay, stop_rule="first")

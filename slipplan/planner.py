@@ -136,6 +136,8 @@ def plan(
     lam = basis.check(problem.lambda0).copy()
     target = np.asarray(problem.target, dtype=float)
     task = problem.task if options.decay[1] > 0 else None
+    if problem.task is not None and task is None:
+        log.warning("secondary task %r is ignored: its decay rate gamma1 is 0", problem.task.name)
     history: list[Iteration] = []
     best = None  # (lambda, |0e|, y) of the last iterate with |0e| < tol
     err, y = np.inf, np.full(3, np.nan)

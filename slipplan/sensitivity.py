@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from slipplan.basis import fourier_row
-from slipplan.dynamics import N_STATE, acceleration_and_jacobian
+from slipplan.dynamics import N_STATE, acceleration_and_jacobian, state_jacobian
 from slipplan.model import P_GAMMA1, P_GAMMA2, P_HALF_AXLE, P_RADIUS, P_WHEEL_INERTIA
 
 N_INTEGRALS = 4
@@ -110,15 +110,7 @@ def augmented_jacobian_banded(t, z, p, lam, order, omega, n_sens):
     Entry (i, j) is stored at [i - j + BAND, j].
     """
     row = np.empty(2 * order + 1)
-    u = _controls(t, lam, order, omega, row)
-    x = z[:N_STATE]
-    _, dth, dwd = acceleration_and_jacobian(x, u, p)
-    a = np.zeros((N_STATE, N_STATE))
-    for k in range(5):
-        a[k, 5 + k] = 1.0
-        a[5 + k, 2] = dth[k] / p[P_HALF_AXLE]
-        for m in range(5):
-            a[5 + k, 5 + m] = dwd[k, m]
+    a = state_jacobian(z[:N_STATE], _controls(t, lam, order, omega, row), p)
     band = np.zeros((2 * BAND + 1, z.shape[0]))
     for blk in range(n_sens + 1):
         o = N_STATE * blk

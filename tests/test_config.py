@@ -96,3 +96,11 @@ def test_every_config_file_is_in_a_known_group():
     groups = {p.name for p in CONF_DIR.iterdir() if p.is_dir()}
     assert groups == {"robot", "surface", "scenario", "objective", "basis", "planner", "experiment", "sweep"}
     assert len(list(Path(CONF_DIR, "surface").glob("*.yaml"))) == 7
+
+
+@pytest.mark.parametrize("objective, gamma1", [("none", 0.0), ("energy", 0.01), ("slip", 2.5)])
+def test_an_objective_brings_its_papers_decay_rate_unless_one_is_given(objective, gamma1):
+    spec = to_run_spec(compose_run([f"objective={objective}"]))
+    assert spec.options.decay == (0.5, gamma1)
+    spec = to_run_spec(compose_run([f"objective={objective}", "planner.decay=[0.4,0.2]"]))
+    assert spec.options.decay == (0.4, 0.2)

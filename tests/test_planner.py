@@ -4,29 +4,16 @@ import numpy as np
 import pytest
 
 from slipplan.basis import FourierBasis
-from slipplan.model import SlipModel
-from slipplan.objectives import EnergyTask, SlipTask, make_task
-from slipplan.paper import PAPER_RUNS, TABLE3
+from slipplan.objectives import EnergyTask, SlipTask
+from slipplan.paper import PAPER_RUNS, TABLE3, planning_problem
 from slipplan.planner import PlannerOptions, PlanningProblem, Status, endpoint_map, plan
 from slipplan.simulate import IntegratorOptions
-from slipplan.surfaces import SURFACES
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
 
 
 def paper_problem(name, **model_kw):
-    run = PAPER_RUNS[name]
-    basis = FourierBasis(run.order, run.horizon)
-    model = SlipModel(surface=SURFACES[run.surface], **model_kw)
-    problem = PlanningProblem(
-        model,
-        np.array(run.x0),
-        np.array(run.target),
-        basis,
-        basis.repeat(run.lambda0_per_wheel),
-        make_task(run.objective),
-    )
-    return problem, PlannerOptions(decay=run.decay)
+    return planning_problem(name, **model_kw)
 
 
 @pytest.mark.parametrize("name", ["fig3", "fig6"])
@@ -146,3 +133,10 @@ def test_table3_rows_without_secondary_task_match_the_paper(name):
     energy, _, motion, _ = TABLE3[name]
     assert res.trajectory.integrals["energy_int"] == pytest.approx(energy, rel=0.03)
     assert res.trajectory.integrals["motion_int"] == pytest.approx(motion, rel=0.03)
+
+
+def test_a_secondary_task_with_zero_decay_rate_is_reported_not_silently_dropped(caplog):
+    problem, _ = paper_problem("table3_2b_slip")
+    with caplog.at_level("WARNING", logger="slipplan.planner"):
+        res = plan(problem, PlannerOptions(decay=(0.5, 0.0), max_iter=1))
+    assert "ignored" in caplog.text and res.iterations >= 1

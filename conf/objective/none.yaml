@@ -1,2 +1,3 @@
 # no secondary task (0S only)
 name: none
+decay1: 0.0

@@ -1,5 +1,5 @@
 # Eq. 46/47: decay = [gamma0, gamma1]; stop when |y(T) - y_d| < tol
-decay: [0.5, 0.0]
+decay: [0.5, null]      # [gamma0, gamma1]; null gamma1: the objective's own (objective/*.yaml)
 tol: 1.0e-4
 max_iter: 200
 stop_rule: first         # first | secondary
