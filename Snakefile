@@ -16,21 +16,22 @@ RUN_OF = {r["overrides"][-1].split("=", 1)[1]: r["run_id"] for r in PAPER}  # ex
 PAPER_JOBS = balanced_chunks(PAPER, int(config.get("paper_jobs", 3)))
 STUDY_CHUNKS = int(config.get("study_chunks", 24))
 FIGURE_CODE = sorted(str(p) for p in Path(workflow.basedir, "slipplan", "figures").glob("*.py"))
+# the figures whose runs this sweep has: all eight for the paper, fig10 for the `ci` sweep
+FIGURES = [f for f, runs in FIGURE_RUNS.items() if all(r in RUN_OF for r in runs if r)]
 RUN_FILES = ["summary.parquet", "trajectory.parquet", "iterations.parquet", "config.yaml"]
 
 wildcard_constraints:
-    figure="|".join(FIGURE_RUNS),
     chunk=r"\d+",
 
 
-def figure_inputs(wildcards):
-    shown, overlay = FIGURE_RUNS[wildcards.figure]
+def figure_inputs(figure):
+    shown, overlay = FIGURE_RUNS[figure]
     runs = [RUN_OF[shown]] + ([RUN_OF[overlay]] if overlay else [])
     return [f"results/runs/{r}/{f}" for r in runs for f in ("trajectory.parquet", "summary.parquet")]
 
 
-def figure_args(wildcards):
-    shown, overlay = FIGURE_RUNS[wildcards.figure]
+def figure_args(figure):
+    shown, overlay = FIGURE_RUNS[figure]
     args = f"--run results/runs/{RUN_OF[shown]}"
     return args + (f" --overlay results/runs/{RUN_OF[overlay]}" if overlay else "")
 
@@ -39,7 +40,7 @@ rule all:
     input:
         "results/summary.parquet",
         expand("results/table3.{ext}", ext=["parquet", "csv", "md"]),
-        expand("paper_figures/{figure}.{ext}", figure=FIGURE_RUNS, ext=["png", "pdf"]),
+        expand("paper_figures/{figure}.{ext}", figure=FIGURES, ext=["png", "pdf"]),
 
 
 for number, job in enumerate(PAPER_JOBS):
@@ -95,22 +96,28 @@ rule table3:
         "{params.bin}/slipplan-aggregate table3 --summary {input} --out-prefix results/table3 > {log} 2>&1"
 
 
-rule figure:
-    input:
-        figure_inputs,
-        code=FIGURE_CODE,
-    output:
-        png=report("paper_figures/{figure}.png", category="Figures"),
-        pdf="paper_figures/{figure}.pdf",
-    log:
-        "logs/figures/{figure}.log",
-    conda:
-        "envs/slipplan.yaml"
-    params:
-        bin=BIN,
-        runs=figure_args,
-    shell:
-        "{params.bin}/slipplan-figure {wildcards.figure} {params.runs} --out paper_figures/{wildcards.figure} > {log} 2>&1"
+for figure in FIGURES:  # one rule per figure, each reading only Parquet files (and the figure code)
+
+    rule:
+        name:
+            f"figure_{figure}"
+        input:
+            figure_inputs(figure),
+            code=FIGURE_CODE,
+        output:
+            png=report(f"paper_figures/{figure}.png", category="Figures"),
+            pdf=f"paper_figures/{figure}.pdf",
+        log:
+            f"logs/figures/{figure}.log",
+        conda:
+            "envs/slipplan.yaml"
+        params:
+            bin=BIN,
+            figure=figure,
+            runs=figure_args(figure),
+        shell:
+            "{params.bin}/slipplan-figure {params.figure} {params.runs} --out paper_figures/{params.figure} "
+            "> {log} 2>&1"
 
 
 rule study:

@@ -203,3 +203,20 @@ def switching_function(x, p):
         u_f = a_long + v_roll
         out[i] = v_roll * u_f - (u_f * u_f + lateral * lateral + eps2)
     return out
+
+
+def contact_point_velocities(x: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """(x_dot_i, y_dot_i) of the wheels' contact points, shape (2, 2) (Sect. 4).
+
+    (x1, y1) = (w1 + l sin th, w2 - l cos th) is wheel 1 (right), (x2, y2) = (w1 - l sin th, w2 + l cos th).
+    """
+    th = x[2] / p[P_HALF_AXLE]
+    c, s = math.cos(th), math.sin(th)
+    return np.array([[x[5] + c * x[7], x[6] + s * x[7]], [x[5] - c * x[7], x[6] - s * x[7]]])
+
+
+def lateral_slip_angles(x: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """alpha_i = w3/l - atan2(y_dot_i, x_dot_i), wrapped to (-pi, pi] (Sect. 4)."""
+    v = contact_point_velocities(x, p)
+    alpha = x[2] / p[P_HALF_AXLE] - np.arctan2(v[:, 1], v[:, 0])
+    return np.angle(np.exp(1j * alpha))

@@ -138,3 +138,28 @@ def test_slips_at_rest_are_finite():
     p = SlipModel().pack()
     s_l, s_s, s_res, _ = wheel_slips(np.zeros(10), p)
     assert np.all(np.isfinite(np.concatenate([s_l, s_s, s_res])))
+
+
+def test_slips_follow_table1_written_with_the_slip_angle(surface_model):
+    """Independent check of the unified formula: Table 1 branch by branch, with alpha from Sect. 4's atan2."""
+    from slipplan.dynamics import contact_point_velocities, lateral_slip_angles
+
+    p = surface_model.pack()
+    xs = random_states(np.random.default_rng(11), 3000, surface_model.robot.half_axle)
+    checked = 0
+    for x in xs:
+        v_w = np.hypot(*contact_point_velocities(x, p).T)
+        if v_w.min() < 1e-3:  # away from the regularised region v_W ~ eps
+            continue
+        alpha = lateral_slip_angles(x, p)
+        s_long, s_lat, _, driving = wheel_slips(x, p)
+        for i in range(2):
+            v_r = x[8 + i]
+            if v_r * np.cos(alpha[i]) <= v_w[i]:  # braking
+                want = ((v_r * np.cos(alpha[i]) - v_w[i]) / v_w[i], v_r * np.sin(alpha[i]) / v_w[i], False)
+            else:  # driving
+                want = ((v_r * np.cos(alpha[i]) - v_w[i]) / (v_r * np.cos(alpha[i])), np.tan(alpha[i]), True)
+            assert driving[i] == want[2]
+            np.testing.assert_allclose([s_long[i], s_lat[i]], want[:2], rtol=1e-7, atol=1e-9)
+            checked += 1
+    assert checked > 2000

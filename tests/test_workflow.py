@@ -27,6 +27,7 @@ def test_dry_run_of_the_full_dag_lists_the_twelve_runs_and_every_figure(tmp_path
         assert f"results/runs/{run['run_id']}/summary.parquet" in out
     for figure in FIGURE_RUNS:
         assert f"paper_figures/{figure}.png" in out and f"paper_figures/{figure}.pdf" in out
+        assert f"rule figure_{figure}:" in out
     for product in ("results/summary.parquet", "results/table3.md", "results/table3.csv"):
         assert product in out
 
@@ -72,5 +73,19 @@ def test_changed_figure_code_redraws_figures_without_re_solving(small_workflow):
     code.write_text(code.read_text() + "\n# a change of the figure code\n")
     res = snakemake("-n", "--config", "sweep=ci", "--", *targets, cwd=work, snakefile=work / "Snakefile")
     out = res.stdout + res.stderr
-    assert res.returncode == 0 and "rule figure" in out
+    assert res.returncode == 0 and "rule figure_fig10" in out
     assert "paper_runs" not in out and "rule summary" not in out
+
+
+def test_a_lost_run_recomputes_only_its_job(small_workflow):
+    """Interrupted before the aggregates were built, with one run lost: only its job runs again."""
+    work, targets = small_workflow
+    runs = sorted((work / "results/runs").iterdir())
+    for lost in [runs[0] / "summary.parquet", *(work / t for t in targets)]:
+        lost.unlink()
+    res = snakemake("-n", "--config", "sweep=ci", "--", *targets, cwd=work, snakefile=work / "Snakefile")
+    out = res.stdout + res.stderr
+    assert res.returncode == 0
+    run_jobs = {line.split()[0] for line in out.splitlines() if line.startswith("paper_runs_")}
+    assert len(run_jobs) == 1, out  # one of the two run jobs (a dry run prints its job table twice)
+    assert "rule summary:" in out and "rule figure_fig10:" in out
