@@ -18,7 +18,7 @@ from scipy.integrate import odeint, solve_ivp
 from scipy.optimize import brentq
 
 from slipplan.basis import FourierBasis
-from slipplan.dynamics import N_STATE, output_matrix, switching_function, wheel_slips
+from slipplan.dynamics import N_STATE, switching_function, wheel_slips
 from slipplan.model import SlipModel
 from slipplan.sensitivity import (
     BAND,
@@ -121,10 +121,6 @@ def _lsoda(z0, t_out, args, opts):
     return z, ok, info["message"], stats
 
 
-def _radau(z0, t_out, args, opts, events=None):
-    return _solve_ivp("Radau", z0, t_out, args, opts, events)
-
-
 def _solve_ivp(method, z0, t_out, args, opts, events=None):
     """scipy's solve_ivp, with switch events when ``events`` is given."""
     kw = (
@@ -203,36 +199,33 @@ def simulate(
     z0[:N_STATE] = x0
     args = (p, lam, basis.order, basis.omega, n_sens)
     start = time.perf_counter()
-    if n_output <= 0:
-        t_out = np.array([0.0, basis.horizon])
-        runners = {"LSODA": _lsoda, "Radau": lambda *a: _as_array(_radau(*a))}
-        attempts = [method] + ([options.fallback] if options.fallback and options.fallback != method else [])
-        for used in attempts:
-            z, ok, msg, stats = runners[used](z0, t_out, args, options)
-            if ok:
-                break
-        msg = msg if used == method else f"{method} failed; {used}: {msg}"
-        switches: list[Switch] = []
-    else:
-        t_grid = _output_grid(basis.horizon, n_output)
-        attempts = [method] + ([options.fallback] if options.fallback and options.fallback != method else [])
-        for used in attempts:
-            if used == "LSODA" and switch_location == "refine":
-                z, ok, msg, stats = _lsoda(z0, t_grid, args, options)
-                t_out, z, switches = _refine_switches(t_grid, z, args, options, p) if ok else (t_grid, z, [])
-            else:
-                sol, ok, msg, stats = _solve_ivp(used, z0, t_grid, args, options, _switch_events(p))
-                t_out, z, switches = _merge_events(sol) if ok else (t_grid[:1], z0[None, :], [])
-            if ok:
-                break
-        msg = msg if used == method else f"{method} failed; {used}: {msg}"
+    dense = n_output > 0
+    t_grid = _output_grid(basis.horizon, n_output) if dense else np.array([0.0, basis.horizon])
+    attempts = [method] + ([options.fallback] if options.fallback and options.fallback != method else [])
+    for used in attempts:
+        t_out, z, switches, ok, msg, stats = _integrate(
+            used, z0, t_grid, args, options, p, dense, switch_location
+        )
+        if ok:
+            break
+    msg = msg if used == method else f"{method} failed; {used}: {msg}"
     wall = time.perf_counter() - start
     return _result(basis, lam, p, t_out, z, n_sens, switches, ok, msg, used, stats, wall)
 
 
-def _as_array(out):
-    sol, ok, msg, stats = out
-    return sol.y.T, ok, msg, stats
+def _integrate(method, z0, t_grid, args, opts, p, dense, switch_location):
+    """One attempt: (t, z, switches, ok, message, stats)."""
+    if method == "LSODA" and (not dense or switch_location == "refine"):
+        z, ok, msg, stats = _lsoda(z0, t_grid, args, opts)
+        if ok and dense:
+            return (*_refine_switches(t_grid, z, args, opts, p), ok, msg, stats)
+        return t_grid, z, [], ok, msg, stats
+    sol, ok, msg, stats = _solve_ivp(method, z0, t_grid, args, opts, _switch_events(p) if dense else None)
+    if not ok:
+        return t_grid[:1], z0[None, :], [], ok, msg, stats
+    if dense:
+        return (*_merge_events(sol), ok, msg, stats)
+    return sol.t, sol.y.T, [], ok, msg, stats
 
 
 START_UP_SAMPLES = 40  # geometric samples on [1e-9 s, 1e-2 T]: the start-up transient is microseconds long
@@ -319,5 +312,4 @@ def _result(basis, lam, p, t, z, n_sens, switches, ok, msg, method, stats, wall)
         n_rhs=stats[1],
         n_jac=stats[2],
         wall_s=wall,
-        extra={"output_matrix": output_matrix(p)},
     )
