@@ -12,7 +12,7 @@ from __future__ import annotations
 import enum
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -101,7 +101,6 @@ class PlanResult:
     log: list[Iteration]
     trajectory: SimulationResult | None
     wall_s: float
-    extra: dict = field(default_factory=dict)
 
     @property
     def converged(self) -> bool:

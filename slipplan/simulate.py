@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import odeint, solve_ivp
@@ -87,7 +87,6 @@ class SimulationResult:
     n_rhs: int
     n_jac: int
     wall_s: float
-    extra: dict = field(default_factory=dict)
 
     @property
     def success(self) -> bool:

@@ -119,17 +119,40 @@ def _scale_to(ax, frames, cols):
     ax.set_ylim(lo - pad, hi + pad)
 
 
+TIME_PANELS = (
+    (("u1", "u2"), "u [Nm]", "controls"),
+    (("s_L1", "s_L2"), "s_L [-]", "longitudinal wheel slips"),
+    (("s_S1", "s_S2"), "s_S [-]", "lateral wheel slips (slides)"),
+)
+
+
+def _path_panel(ax, tr, s, base_tr, base_s, *, modes=False):
+    draw_path(ax, tr, modes=modes, label=_label(s))
+    if base_tr is not None:
+        draw_path(ax, base_tr, headings=False, style=BASELINE_STYLE, label=_label(base_s))
+    ax.legend(loc="best")
+    panel_label(ax, "a", "platform path X-Y")
+
+
+def _time_panels(axes, letters, tr, base_tr, suffix=""):
+    """Controls, s_L, s_S against t, the 0S run dashed; slip axes scaled past the start-up."""
+    frames = [tr] + ([base_tr] if base_tr is not None else [])
+    for k, (a, (cols, unit, title)) in enumerate(zip(axes, TIME_PANELS, strict=True)):
+        draw_pair(a, tr, cols, cols, unit, suffix=suffix)
+        if base_tr is not None:
+            draw_pair(a, base_tr, cols, cols, unit, style=BASELINE_STYLE, suffix=" (0S)")
+        if k > 0:
+            _scale_to(a, frames, cols)
+        a.legend(ncol=2)
+        panel_label(a, letters[k], title)
+
+
 def six_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
     """Figs. 3-8: (a) path, (b) orientation, (c) controls, (d) s_L, (e) s_S, (f) velocities."""
     tr, s = load_run(run_dir)
     base_tr, base_s = load_run(base_dir) if base_dir else (None, None)
     fig, ax = new_figure(3, 2)
-    frames = [tr] + ([base_tr] if base_dir else [])
-    draw_path(ax[0], tr, modes=figure == "fig6", label=_label(s))
-    if base_dir:
-        draw_path(ax[0], base_tr, headings=False, style=BASELINE_STYLE, label=_label(base_s))
-    ax[0].legend(loc="best")
-    panel_label(ax[0], "a", "platform path X-Y")
+    _path_panel(ax[0], tr, s, base_tr, base_s, modes=figure == "fig6")
     ax[1].plot(tr["t"], tr["theta"], color="k", label=_label(s))
     if base_dir:
         ax[1].plot(base_tr["t"], base_tr["theta"], color="k", label=_label(base_s), **BASELINE_STYLE)
@@ -137,21 +160,7 @@ def six_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
     ax[1].set_xlabel("t [s]")
     ax[1].set_ylabel("theta [rad]")
     panel_label(ax[1], "b", "orientation")
-    for k, (cols, names, unit, title) in enumerate(
-        [
-            (("u1", "u2"), ("u1", "u2"), "u [Nm]", "controls"),
-            (("s_L1", "s_L2"), ("s_L1", "s_L2"), "s_L [-]", "longitudinal wheel slips"),
-            (("s_S1", "s_S2"), ("s_S1", "s_S2"), "s_S [-]", "lateral wheel slips (slides)"),
-        ]
-    ):
-        a = ax[2 + k]
-        draw_pair(a, tr, cols, names, unit)
-        if base_dir:
-            draw_pair(a, base_tr, cols, names, unit, style=BASELINE_STYLE, suffix=" (0S)")
-        if k > 0:
-            _scale_to(a, frames, cols)
-        a.legend(ncol=2)
-        panel_label(a, "cde"[k], title)
+    _time_panels(ax[2:5], "cde", tr, base_tr)
     for col, name, color in (
         ("dx", "dx/dt [m/s]", "tab:blue"),
         ("dy", "dy/dt [m/s]", "tab:red"),
@@ -172,27 +181,8 @@ def four_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
     base_tr, base_s = load_run(base_dir) if base_dir else (None, None)
     fig, ax = new_figure(2, 2, height=7.0)
     fig.subplots_adjust(bottom=0.13)
-    frames = [tr] + ([base_tr] if base_dir else [])
-    draw_path(ax[0], tr, label=_label(s))
-    if base_dir:
-        draw_path(ax[0], base_tr, headings=False, style=BASELINE_STYLE, label=_label(base_s))
-    ax[0].legend(loc="best")
-    panel_label(ax[0], "a", "platform path X-Y")
-    for k, (cols, unit, title) in enumerate(
-        [
-            (("u1", "u2"), "u [Nm]", "controls"),
-            (("s_L1", "s_L2"), "s_L [-]", "longitudinal wheel slips"),
-            (("s_S1", "s_S2"), "s_S [-]", "lateral wheel slips (slides)"),
-        ]
-    ):
-        a = ax[1 + k]
-        draw_pair(a, tr, cols, cols, unit, suffix=f" ({_label(s)})")
-        if base_dir:
-            draw_pair(a, base_tr, cols, cols, unit, style=BASELINE_STYLE, suffix=" (0S)")
-        if k > 0:
-            _scale_to(a, frames, cols)
-        a.legend(ncol=2)
-        panel_label(a, "bcd"[k], title)
+    _path_panel(ax[0], tr, s, base_tr, base_s)
+    _time_panels(ax[1:4], "bcd", tr, base_tr, suffix=f" ({_label(s)})")
     caption(fig, _caption_text(figure, s, base_s))
     return save(fig, out_stem or figure)
 
