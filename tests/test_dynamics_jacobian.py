@@ -65,3 +65,25 @@ def test_no_nan_or_infinity_at_rest(surface_model):
     for x in (np.zeros(10), np.array([0, 0, 0.3, 0, 0, 0, 0, 0, 1.0, -1.0])):
         assert np.all(np.isfinite(state_derivative(x, np.array([1.0, -1.0]), p)))
         assert np.all(np.isfinite(state_jacobian(x, np.array([1.0, -1.0]), p)))
+
+
+def test_pfaffian_rows_give_the_constraint_velocities(surface_model):
+    """A(w) w_dot of Eq. 48 equals the lateral and longitudinal slip velocities the kernels use."""
+    from slipplan.dynamics import constraint_velocities, pfaffian
+
+    p = surface_model.pack()
+    for x in random_states(np.random.default_rng(8), 50, surface_model.robot.half_axle):
+        np.testing.assert_allclose(
+            pfaffian(x, p) @ x[5:], constraint_velocities(x, p), rtol=1e-13, atol=1e-15
+        )
+
+
+def test_control_matrix_is_the_torque_part_of_the_dynamics(surface_model):
+    """f(x) + g u - f(x) = g u with g = (0, P^-1 B) constant (Eq. 11)."""
+    from slipplan.dynamics import control_matrix
+
+    p = surface_model.pack()
+    u = np.array([0.7, -0.3])
+    for x in random_states(np.random.default_rng(9), 20, surface_model.robot.half_axle):
+        diff = state_derivative(x, u, p) - state_derivative(x, np.zeros(2), p)
+        np.testing.assert_allclose(diff, control_matrix(p) @ u, rtol=1e-12, atol=1e-12)
