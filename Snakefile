@@ -6,6 +6,7 @@ from pathlib import Path
 import sys
 
 from slipplan.figures.paper import FIGURE_RUNS
+from slipplan.store import RUN_FILES  # what a complete run directory holds
 from slipplan.workflow import balanced_chunks, sweep_index
 
 BIN = os.path.dirname(sys.executable)  # the environment snakemake runs in holds the slipplan commands
@@ -18,7 +19,6 @@ STUDY_CHUNKS = int(config.get("study_chunks", 24))
 FIGURE_CODE = sorted(str(p) for p in Path(workflow.basedir, "slipplan", "figures").glob("*.py"))
 # the figures whose runs this sweep has: all eight for the paper, fig10 for the `ci` sweep
 FIGURES = [f for f, runs in FIGURE_RUNS.items() if all(r in RUN_OF for r in runs if r)]
-RUN_FILES = ["summary.parquet", "trajectory.parquet", "iterations.parquet", "config.yaml"]
 
 wildcard_constraints:
     chunk=r"\d+",

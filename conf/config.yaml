@@ -8,7 +8,7 @@ defaults:
   - basis: fourier2
   - planner: default
   - _self_
-  - optional experiment: null
+  - experiment: null
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
 

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from slipplan.store import provenance, read_provenance, write_atomic, write_parquet
+from slipplan.atomic import write_atomic
+from slipplan.store import provenance, read_provenance, write_parquet
 from slipplan.table3 import comparison, to_markdown
 
 

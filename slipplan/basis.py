@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from slipplan.validation import InvalidValue, check
+
 
 @njit(cache=True)
 def fourier_row(t, order, omega, out):
@@ -41,10 +43,8 @@ class FourierBasis:
     n_inputs: int = 2
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.order, int) and self.order >= 0):
-            raise ValueError(f"Fourier order must be an integer >= 0, got {self.order!r}")
-        if not self.horizon > 0:
-            raise ValueError(f"horizon T must be positive, got {self.horizon!r}")
+        check("basis.order", self.order)
+        check("scenario.T", self.horizon)
 
     @property
     def omega(self) -> float:
@@ -88,11 +88,17 @@ class FourierBasis:
         return np.diag(np.concatenate([w * per for w in weight]))
 
     def check(self, lam: np.ndarray) -> np.ndarray:
-        lam = np.asarray(lam, dtype=float)
+        """``lam`` as a float array of shape (s,) with every entry finite (of any size)."""
+        try:
+            lam = np.asarray(lam, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidValue(f"lambda: must be an array of numbers, got {lam!r}") from None
         if lam.shape != (self.n_params,):
-            raise ValueError(
-                f"lambda must have shape ({self.n_params},) for order {self.order}, got {lam.shape}"
+            raise InvalidValue(
+                f"lambda: must have shape ({self.n_params},) for order {self.order}, got {lam.shape}"
             )
+        if not np.all(np.isfinite(lam)):
+            raise InvalidValue(f"lambda: every entry must be finite, got {lam.tolist()}")
         return lam
 
     def repeat(self, per_input: np.ndarray | list[float]) -> np.ndarray:

@@ -3,6 +3,10 @@
 slipplan experiment=fig3
 slipplan -m surface=snow,ice objective=none,energy basis.order=2,3
 slipplan-batch --sweep study --chunk 0 --chunks 21
+
+Every job of a command line is composed and validated before the first one
+runs; any config error ends the command with exit code 2 and one line naming
+the dotted key.
 """
 
 from __future__ import annotations
@@ -10,6 +14,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import time
 from pathlib import Path
 
 import hydra
@@ -19,7 +24,9 @@ from slipplan.config import ConfigError, RunSpec, register_configs, to_run_spec
 from slipplan.workflow import CONF_DIR
 
 log = logging.getLogger("slipplan")
-register_configs()
+CONFIG_ERROR_EXIT = 2
+#: Hydra flags after which nothing runs (help, printing the config, completion).
+NO_RUN_FLAGS = ("help", "hydra_help", "version", "cfg", "info", "shell_completion")
 
 
 def execute(spec: RunSpec, root: Path) -> Path:
@@ -41,12 +48,16 @@ def execute(spec: RunSpec, root: Path) -> Path:
     return out
 
 
+def _exit_with(err: Exception) -> None:
+    print(f"slipplan: invalid config: {err}", file=sys.stderr)
+    sys.exit(CONFIG_ERROR_EXIT)
+
+
 def _spec_or_exit(cfg: DictConfig) -> RunSpec:
     try:
         return to_run_spec(cfg)
     except ConfigError as err:
-        print(f"slipplan: invalid config: {err}", file=sys.stderr)
-        sys.exit(2)
+        _exit_with(err)
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
@@ -54,12 +65,38 @@ def app(cfg: DictConfig) -> None:
     execute(_spec_or_exit(cfg), Path(cfg.output_root))
 
 
+def _preflight(argv: list[str]) -> None:
+    """Validate every job of this command line (exit 2 on the first bad one) before Hydra runs any."""
+    from hydra._internal.utils import get_args_parser
+
+    from slipplan.workflow import release_hydra, validate_jobs
+
+    args, _ = get_args_parser().parse_known_args(argv)
+    if any(getattr(args, flag, None) for flag in NO_RUN_FLAGS):
+        return
+    if args.config_path or args.config_name or args.config_dir:
+        print("slipplan: custom --config-* given: each job is validated when it starts", file=sys.stderr)
+        return
+    start = time.perf_counter()
+    try:
+        n = validate_jobs(args.overrides, args.multirun)
+    except ConfigError as err:
+        _exit_with(err)
+    finally:
+        release_hydra()
+    if args.multirun:
+        print(f"slipplan: {n} jobs validated in {time.perf_counter() - start:.1f} s", file=sys.stderr)
+
+
 def main() -> None:
+    register_configs()
+    _preflight(sys.argv[1:])
     app()
 
 
 def batch_main(argv: list[str] | None = None) -> None:
     """Run several runs of a sweep config in one process (a chunk, or the runs at --indices)."""
+    from slipplan.store import stored_run_is_complete
     from slipplan.workflow import compose_run, sweep_overrides
 
     ap = argparse.ArgumentParser(prog="slipplan-batch", description=batch_main.__doc__)
@@ -74,6 +111,7 @@ def batch_main(argv: list[str] | None = None) -> None:
     )
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
+    register_configs()
     runs = sweep_overrides(args.sweep)
     if args.indices:
         picks = [int(i) for i in args.indices.split(",")]
@@ -84,14 +122,14 @@ def batch_main(argv: list[str] | None = None) -> None:
     if args.expect and [s.run_id for s, _ in specs] != args.expect.split(","):
         sys.exit(f"slipplan-batch: the configs no longer resolve to {args.expect}; re-run snakemake")
     done = []
-    for spec, cfg in specs:
+    for n, (spec, cfg) in enumerate(specs, 1):
         root = Path(args.output_root or cfg.output_root)
-        stored = root / spec.run_id / "summary.parquet"
-        if stored.exists():  # resume: a run's summary is written last, so it is complete
-            log.info("%s: stored, skipped", spec.run_id)
+        if stored_run_is_complete(root / spec.run_id):
+            log.info("[%d/%d] %s: stored and complete, skipped", n, len(specs), spec.run_id)
         else:
+            log.info("[%d/%d] %s", n, len(specs), spec.run_id)
             execute(spec, root)
-        done.append(str(stored))
+        done.append(str(root / spec.run_id / "summary.parquet"))
     if args.summary_out:
         from slipplan.aggregate import combine, inputs_provenance
         from slipplan.store import write_parquet

@@ -1,8 +1,10 @@
 """Structured configs (the schema of conf/) and their conversion to the planner's types.
 
-This module and :mod:`slipplan.cli` are the only ones that know Hydra/OmegaConf.
-``to_run_spec`` validates everything before any computation and names a bad
-value by its full dotted key.
+This module, :mod:`slipplan.cli` and :mod:`slipplan.workflow` are the only ones
+that know Hydra/OmegaConf.  The schema takes its defaults from the core's own
+dataclasses, and the allowed values come from :mod:`slipplan.validation`, so
+neither is written twice.  ``to_run_spec`` validates everything before any
+computation and names a bad value by its full dotted key.
 """
 
 from __future__ import annotations
@@ -10,37 +12,36 @@ from __future__ import annotations
 import enum
 import hashlib
 import json
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from slipplan.basis import FourierBasis
-from slipplan.model import SlipModel
-from slipplan.objectives import make_task
-from slipplan.planner import PlannerOptions, PlanningProblem
+from slipplan.model import FRICTION_TAILS, SlipModel
+from slipplan.objectives import OBJECTIVES, make_task
+from slipplan.paper import LAMBDA0_FIG
+from slipplan.planner import STOP_RULES, PlannerOptions, PlanningProblem
 from slipplan.robot import Robot
-from slipplan.simulate import IntegratorOptions
+from slipplan.simulate import METHODS, IntegratorOptions
 from slipplan.surfaces import SURFACES, Surface
+from slipplan.validation import InvalidValue, check, check_each, require
+
+ConfigError = InvalidValue  # a config value that fails validation; the message names its dotted key
 
 
-class StopRule(enum.Enum):
-    first = "first"
-    secondary = "secondary"
+def _choices(name: str, values) -> type[enum.Enum]:
+    return enum.Enum(name, {v: v for v in values})
 
 
-class FrictionTail(enum.Enum):
-    saturate = "saturate"
-    zero = "zero"
-    literal = "literal"
+StopRule = _choices("StopRule", STOP_RULES)
+FrictionTail = _choices("FrictionTail", FRICTION_TAILS)
+Objective = _choices("Objective", OBJECTIVES)
+Fallback = _choices("Fallback", (*METHODS, "none"))
 
-
-class Objective(enum.Enum):
-    none = "none"
-    energy = "energy"
-    slip = "slip"
+_MODEL, _PLANNER, _INTEGRATOR = SlipModel(), PlannerOptions(), IntegratorOptions()
 
 
 @dataclass
@@ -63,13 +64,13 @@ class SurfaceConf:
 
 @dataclass
 class ModelConf:
-    wheel_load: float | None = None  # F_Z [N]; null: m g / 2
-    lateral_attenuation: float = 0.9  # k_s
-    c4: float = 0.0
-    c5: float = 0.0
-    contact_speed_eps: float = 1e-8
-    friction_tail: FrictionTail = FrictionTail.saturate
-    energy_weight: list[float] = field(default_factory=lambda: [1.0, 1.0])
+    wheel_load: float | None = _MODEL.wheel_load  # F_Z [N]; null: m g / 2
+    lateral_attenuation: float = _MODEL.lateral_attenuation  # k_s
+    c4: float = _MODEL.c4
+    c5: float = _MODEL.c5
+    contact_speed_eps: float = _MODEL.contact_speed_eps
+    friction_tail: FrictionTail = FrictionTail[_MODEL.friction_tail]
+    energy_weight: list[float] = field(default_factory=lambda: list(_MODEL.energy_weight))
 
 
 @dataclass
@@ -89,22 +90,26 @@ class ObjectiveConf:
 
 @dataclass
 class BasisConf:
-    order: int = 2
-    lambda0_head: list[float] = field(default_factory=lambda: [0.5, 0.01, 0.01])
-    lambda0_tail: float = 0.001
+    order: int = MISSING
+    lambda0_head: list[float] = field(default_factory=lambda: list(LAMBDA0_FIG[:3]))
+    lambda0_tail: float = LAMBDA0_FIG[3]
     lambda0: list[float] | None = None  # the whole vector, overrides head/tail
 
 
 @dataclass
 class PlannerConf:
-    decay: list[float | None] = field(default_factory=lambda: [0.5, None])  # [gamma0, gamma1|null]
-    tol: float = 1e-4
-    max_iter: int = 200
-    stop_rule: StopRule = StopRule.first
-    secondary_rtol: float = 1e-3
-    secondary_max_iter: int = 500
-    rtol: float = 1e-8
-    atol: float = 1e-10
+    decay: list[float | None] = field(default_factory=lambda: [_PLANNER.decay[0], None])
+    tol: float = _PLANNER.tol
+    max_iter: int = _PLANNER.max_iter
+    stop_rule: StopRule = StopRule[_PLANNER.stop_rule]
+    secondary_rtol: float = _PLANNER.secondary_rtol
+    secondary_max_iter: int = _PLANNER.secondary_max_iter
+    max_run_s: float = _PLANNER.max_wall_s
+    rtol: float = _INTEGRATOR.rtol
+    atol: float = _INTEGRATOR.atol
+    max_steps: int = _INTEGRATOR.max_steps
+    max_simulation_s: float = _INTEGRATOR.max_wall_s
+    fallback: Fallback = Fallback[_INTEGRATOR.fallback or "none"]
 
 
 @dataclass
@@ -121,17 +126,19 @@ class SlipplanConf:
     n_output: int = 401
 
 
+SECTIONS = {
+    "robot": RobotConf,
+    "surface": SurfaceConf,
+    "model": ModelConf,
+    "scenario": ScenarioConf,
+    "objective": ObjectiveConf,
+    "basis": BasisConf,
+    "planner": PlannerConf,
+}
+
+
 def register_configs() -> None:
     ConfigStore.instance().store(name="slipplan_schema", node=SlipplanConf)
-
-
-class ConfigError(ValueError):
-    """A config value that fails validation; the message names its dotted key."""
-
-
-def _require(ok: bool, key: str, message: str) -> None:
-    if not ok:
-        raise ConfigError(f"{key}: {message}")
 
 
 @dataclass(frozen=True)
@@ -151,7 +158,10 @@ class RunSpec:
 
 def run_config(cfg: DictConfig) -> dict:
     """The resolved run config as plain data (without where it is written)."""
-    data = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
+    try:
+        data = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"{getattr(err, 'full_key', '') or 'config'}: {err.msg}") from None
     data.pop("hydra", None)
     data.pop("output_root", None)
     return data
@@ -165,88 +175,85 @@ def run_id(cfg: DictConfig) -> str:
     return f"{head}-{data['surface']['name']}-{data['objective']['name']}-p{data['basis']['order']}-{digest}"
 
 
+def unknown_keys(data: dict) -> list[str]:
+    """Dotted keys of ``data`` that the schema does not have (added with ``+key=...``: nothing reads them)."""
+    found = [key for key in data if key not in {f.name for f in fields(SlipplanConf)}]
+    for section, schema in SECTIONS.items():
+        names = {f.name for f in fields(schema)}
+        found += [f"{section}.{key}" for key in data.get(section) or {} if key not in names]
+    return found
+
+
 def lambda0_vector(b: dict, n_per_input: int) -> np.ndarray:
     if b["lambda0"] is not None:
-        lam = np.asarray(b["lambda0"], dtype=float)
-        _require(
-            lam.size == 2 * n_per_input, "basis.lambda0", f"needs {2 * n_per_input} entries, got {lam.size}"
-        )
-        return lam
-    head = list(b["lambda0_head"])[:n_per_input]
-    per = head + [b["lambda0_tail"]] * (n_per_input - len(head))
+        return np.asarray(check_each("basis.lambda0", b["lambda0"], size=2 * n_per_input), dtype=float)
+    head = check_each("basis.lambda0_head", b["lambda0_head"])[:n_per_input]
+    tail = check("basis.lambda0_tail", b["lambda0_tail"])
+    per = head + [tail] * (n_per_input - len(head))
     return np.tile(np.asarray(per, dtype=float), 2)
 
 
 def to_run_spec(cfg: DictConfig) -> RunSpec:
     """Validate ``cfg`` and convert it; raises :class:`ConfigError` naming the key."""
     d = run_config(cfg)
+    extra = unknown_keys(d)
+    require(not extra, extra[0] if extra else "", "no such setting (added with '+'?); nothing would read it")
     sc, b, pl, md = d["scenario"], d["basis"], d["planner"], d["model"]
-    _require(sc["T"] > 0, "scenario.T", f"must be > 0, got {sc['T']}")
-    _require(len(sc["start_pose"]) == 3, "scenario.start_pose", "needs (x, y, theta)")
-    _require(len(sc["start_velocity"]) == 5, "scenario.start_velocity", "needs 5 entries (w_dot)")
-    _require(len(sc["target"]) == 3, "scenario.target", "needs (x, y, theta)")
-    _require(
-        all(map(math.isfinite, sc["start_pose"] + sc["start_velocity"] + sc["target"])),
-        "scenario",
-        "non-finite",
-    )
-    _require(b["order"] >= 0, "basis.order", f"must be an integer >= 0, got {b['order']}")
-    _require(len(pl["decay"]) == 2, "planner.decay", "needs [gamma0, gamma1]")
+    check("n_output", d["n_output"])
+    require(isinstance(pl["decay"], list) and len(pl["decay"]) == 2, "planner.decay", "needs [g0, g1]")
     gamma0, gamma1 = pl["decay"]
-    gamma1 = d["objective"]["decay1"] if gamma1 is None else gamma1
-    _require(
-        gamma0 is not None and gamma0 > 0 and gamma1 >= 0, "planner.decay", "needs gamma0 > 0, gamma1 >= 0"
-    )
-    _require(pl["tol"] > 0, "planner.tol", f"must be > 0, got {pl['tol']}")
-    _require(pl["max_iter"] >= 1, "planner.max_iter", "must be >= 1")
-    _require(0 < pl["rtol"] < 1 and pl["atol"] > 0, "planner.rtol", "needs 0 < rtol < 1 and atol > 0")
-    _require(d["n_output"] >= 2, "n_output", "must be >= 2")
-    known = SURFACES.get(d["surface"]["name"])
+    gamma1 = check("objective.decay1", d["objective"]["decay1"]) if gamma1 is None else gamma1
+    check_each("scenario.start_pose", sc["start_pose"], size=3)
+    check_each("scenario.start_velocity", sc["start_velocity"], size=5)
     surface = Surface(**d["surface"])
-    _require(known is None or known == surface, "surface", f"{surface.name!r} differs from Table 2")
-    try:
-        robot = Robot(**d["robot"])
-        model = SlipModel(
-            robot=robot,
-            surface=surface,
-            wheel_load=md["wheel_load"],
-            lateral_attenuation=md["lateral_attenuation"],
-            c4=md["c4"],
-            c5=md["c5"],
-            contact_speed_eps=md["contact_speed_eps"],
-            friction_tail=md["friction_tail"],
-            energy_weight=tuple(md["energy_weight"]),
+    known = SURFACES.get(surface.name)
+    for name in ("c1", "c2", "c3"):
+        require(
+            known is None or getattr(known, name) == getattr(surface, name),
+            f"surface.{name}",
+            f"{surface.name!r} is Table 2's surface with {name} = {getattr(known, name, None)}; "
+            "give a custom surface its own surface.name",
         )
-    except ValueError as err:
-        raise ConfigError(f"model: {err}") from None
-    basis = FourierBasis(int(b["order"]), float(sc["T"]))
+    robot = Robot(**d["robot"])
+    model = SlipModel(
+        robot=robot,
+        surface=surface,
+        wheel_load=md["wheel_load"],
+        lateral_attenuation=md["lateral_attenuation"],
+        c4=md["c4"],
+        c5=md["c5"],
+        contact_speed_eps=md["contact_speed_eps"],
+        friction_tail=md["friction_tail"],
+        energy_weight=tuple(md["energy_weight"]),
+    )
+    basis = FourierBasis(b["order"], sc["T"])
     x, y, th = sc["start_pose"]
-    x0 = np.array([x, y, robot.half_axle * th, 0.0, 0.0, *sc["start_velocity"]])
+    x0 = np.array([x, y, robot.half_axle * th, 0.0, 0.0, *sc["start_velocity"]], dtype=float)
     problem = PlanningProblem(
         model,
         x0,
-        np.asarray(sc["target"], dtype=float),
+        np.asarray(check_each("scenario.target", sc["target"], size=3), dtype=float),
         basis,
         lambda0_vector(b, basis.n_per_input),
         make_task(d["objective"]["name"], model.energy_weight),
     )
     options = PlannerOptions(
-        decay=(float(gamma0), float(gamma1)),
+        decay=(gamma0, gamma1),
         tol=pl["tol"],
         max_iter=pl["max_iter"],
         stop_rule=pl["stop_rule"],
         secondary_rtol=pl["secondary_rtol"],
         secondary_max_iter=pl["secondary_max_iter"],
-        integrator=IntegratorOptions(rtol=pl["rtol"], atol=pl["atol"]),
+        max_wall_s=pl["max_run_s"],
+        integrator=IntegratorOptions(
+            rtol=pl["rtol"],
+            atol=pl["atol"],
+            max_steps=pl["max_steps"],
+            max_wall_s=pl["max_simulation_s"],
+            fallback=None if pl["fallback"] == "none" else pl["fallback"],
+        ),
     )
     return RunSpec(
-        run_id(cfg),
-        d["experiment"],
-        surface.name,
-        sc["name"],
-        d["objective"]["name"],
-        problem,
-        options,
-        d["n_output"],
-        d,
-    )
+        run_id(cfg), d["experiment"], surface.name, sc["name"], d["objective"]["name"], problem, options,
+        d["n_output"], d,
+    )  # fmt: skip

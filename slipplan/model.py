@@ -12,6 +12,7 @@ import numpy as np
 
 from slipplan.robot import PIONEER_2DX, Robot
 from slipplan.surfaces import SURFACES, Surface
+from slipplan.validation import InvalidValue, check, check_each, require
 
 #: What the Burckhardt curve does past its maximum (READING.md, "turns negative").
 FRICTION_TAILS = ("saturate", "zero", "literal")
@@ -76,17 +77,19 @@ class SlipModel:
 
     def __post_init__(self) -> None:
         if self.friction_tail not in FRICTION_TAILS:
-            raise ValueError(f"friction_tail must be one of {FRICTION_TAILS}, got {self.friction_tail!r}")
-        if not 0.0 < self.lateral_attenuation <= 1.0:
-            raise ValueError("lateral_attenuation k_s must lie in (0, 1]")
-        if not self.contact_speed_eps > 0.0:
-            raise ValueError("contact_speed_eps must be positive")
-        if self.c4 < 0 or self.c5 < 0:
-            raise ValueError("c4 and c5 of Eq. 5 must be non-negative")
-        if self.wheel_load is not None and not self.wheel_load > 0:
-            raise ValueError("wheel_load F_Z must be positive")
-        if len(self.energy_weight) != 2 or min(self.energy_weight) <= 0:
-            raise ValueError("energy_weight needs two positive entries")
+            raise InvalidValue(
+                f"model.friction_tail: must be one of {FRICTION_TAILS}, got {self.friction_tail!r}"
+            )
+        for name in ("lateral_attenuation", "c4", "c5", "contact_speed_eps"):
+            check(f"model.{name}", getattr(self, name))
+        if self.wheel_load is not None:
+            check("model.wheel_load", self.wheel_load)
+        check_each("model.energy_weight", self.energy_weight, size=2)
+        require(
+            self.c5 * self.normal_force**2 < 1.0,
+            "model.c5",
+            f"c5 F_Z^2 must stay below 1 (Eq. 5), got {self.c5 * self.normal_force**2:g}",
+        )
 
     @property
     def normal_force(self) -> float:

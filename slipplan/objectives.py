@@ -14,6 +14,9 @@ import numpy as np
 
 from slipplan.basis import FourierBasis
 from slipplan.simulate import SimulationResult
+from slipplan.validation import InvalidValue
+
+OBJECTIVES = ("none", "energy", "slip")
 
 
 class SecondaryTask(Protocol):
@@ -58,4 +61,4 @@ def make_task(name: str, energy_weight: tuple[float, float] = (1.0, 1.0)) -> Sec
         return EnergyTask(energy_weight)
     if name == "slip":
         return SlipTask()
-    raise ValueError(f"unknown objective {name!r}; allowed: none, energy, slip")
+    raise InvalidValue(f"objective.name: must be one of {OBJECTIVES}, got {name!r}")

@@ -4,7 +4,9 @@
 
 with 0J = C(T) J(T) (Eq. 43, 45), 0G = 0J 0J^T, 0P = I - 0J# 0J, 1G = 1J 1J^T and
 1e = 1K.  Without a secondary task it is Eq. 46.  The loop never raises on a
-numerical failure: the result's status says what happened.
+numerical failure and never runs past its time budget: the result's status
+says what happened, and a run that does not converge returns the iterate with
+the smallest primary error it reached.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from __future__ import annotations
 import enum
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -21,16 +23,18 @@ from slipplan.dynamics import output, output_matrix
 from slipplan.model import SlipModel
 from slipplan.objectives import SecondaryTask
 from slipplan.simulate import IntegratorOptions, SimulationResult, simulate
+from slipplan.validation import InvalidValue, check, check_each, require
 
 log = logging.getLogger("slipplan.planner")
 
 STOP_RULES = ("first", "secondary")
 DIVERGENCE_FACTOR = 1e3  # an error this many times the initial one counts as divergence
+LAMBDA_GROWTH = 1e3  # |lambda| this many times max(|lambda0|, 1) counts as divergence
 SINGULAR_COND = 1e12  # condition number of the mobility matrix 0G treated as singular
 
 
 class Status(enum.Enum):
-    """Outcome of a planning run; each value is its message."""
+    """Outcome of a planning run (or of its secondary phase); each value is its message."""
 
     converged = "Converged: |y(T) - y_d| < tol."
     max_iterations = (
@@ -38,7 +42,8 @@ class Status(enum.Enum):
     )
     singular = "The mobility matrix 0G = 0J 0J^T is singular; try another lambda0 or a larger basis.order."
     integrator_failure = "The integrator failed; tighten planner.rtol/atol or check the start state."
-    diverged = "The error grew without bound; lower planner.decay (gamma0)."
+    diverged = "The error or lambda grew without bound; lower planner.decay (gamma0)."
+    time_limit = "The run used its time budget planner.max_run_s before it ended; raise it."
 
 
 @dataclass(frozen=True)
@@ -49,6 +54,7 @@ class PlannerOptions:
         "secondary" keeps iterating Eq. 47 while |0e| < tol until the secondary
         value's relative decrease per iteration is below ``secondary_rtol``
         (or ``secondary_max_iter`` extra iterations).
+    max_wall_s : the run's wall-clock budget, checked before every simulation.
     """
 
     decay: tuple[float, float] = (0.5, 0.0)
@@ -57,15 +63,18 @@ class PlannerOptions:
     stop_rule: str = "first"
     secondary_rtol: float = 1e-3
     secondary_max_iter: int = 500
+    max_wall_s: float = 60.0
     integrator: IntegratorOptions = IntegratorOptions()
 
     def __post_init__(self) -> None:
         if self.stop_rule not in STOP_RULES:
-            raise ValueError(f"stop_rule must be one of {STOP_RULES}, got {self.stop_rule!r}")
-        if not (self.decay[0] > 0 and self.decay[1] >= 0):
-            raise ValueError("decay rates need gamma0 > 0 and gamma1 >= 0")
-        if not self.tol > 0 or self.max_iter < 1:
-            raise ValueError("need tol > 0 and max_iter >= 1")
+            raise InvalidValue(f"planner.stop_rule: must be one of {STOP_RULES}, got {self.stop_rule!r}")
+        require(len(self.decay) == 2, "planner.decay", f"needs [gamma0, gamma1], got {self.decay!r}")
+        check("planner.decay0", self.decay[0])
+        check("planner.decay1", self.decay[1])
+        for key in ("tol", "max_iter", "secondary_rtol", "secondary_max_iter"):
+            check(f"planner.{key}", getattr(self, key))
+        check("planner.max_run_s", self.max_wall_s)
 
 
 @dataclass(frozen=True)
@@ -78,6 +87,13 @@ class PlanningProblem:
     basis: FourierBasis
     lambda0: np.ndarray
     task: SecondaryTask | None = None
+
+    def __post_init__(self) -> None:
+        check_each("scenario.start_pose", [self.x0[0], self.x0[1], self.x0[2]], size=3)
+        check_each("scenario.start_velocity", list(self.x0[5:]), size=5)
+        check_each("scenario.target", list(self.target), size=3)
+        self.basis.check(self.lambda0)
+        check_each("basis.lambda0", list(self.lambda0))
 
 
 @dataclass
@@ -101,6 +117,10 @@ class PlanResult:
     log: list[Iteration]
     trajectory: SimulationResult | None
     wall_s: float
+    secondary_status: Status | None = None  # why the secondary phase ended (None: no such phase)
+    detail: str = ""  # what happened, in words: the iteration, the integrator's message, ...
+    n_fallbacks: int = 0  # simulations that needed the fallback integrator
+    max_simulation_s: float = 0.0
 
     @property
     def converged(self) -> bool:
@@ -108,7 +128,7 @@ class PlanResult:
 
     @property
     def message(self) -> str:
-        return self.status.value
+        return f"{self.status.value} {self.detail}".strip()
 
 
 def endpoint_map(problem: PlanningProblem, lam: np.ndarray, options: IntegratorOptions = IntegratorOptions()):
@@ -120,102 +140,169 @@ def endpoint_map(problem: PlanningProblem, lam: np.ndarray, options: IntegratorO
     return output(sim.x_final, p), output_matrix(p) @ sim.jacobian
 
 
+@dataclass
+class _Run:
+    """The bookkeeping of one run: simulations, history, the best iterates and the budget."""
+
+    problem: PlanningProblem
+    options: PlannerOptions
+    deadline: float
+    history: list[Iteration] = field(default_factory=list)
+    closest: tuple | None = None  # (lambda, |0e|, y, k) with the smallest |0e|
+    met: tuple | None = None  # the same for the iterate returned when the primary task is met
+    n_fallbacks: int = 0
+    max_simulation_s: float = 0.0
+    secondary_phase: bool = False  # the run goes on after the primary task is met (stop_rule=secondary)
+
+    def simulate(self, k: int, lam: np.ndarray, n_output: int = 0) -> SimulationResult:
+        """An iteration's simulation (in the run's budget), or the returned plan's (n_output > 0)."""
+        p = self.problem
+        sim = simulate(
+            p.model,
+            p.basis,
+            lam,
+            p.x0,
+            n_output=n_output,
+            sensitivity=n_output == 0,
+            options=self.options.integrator,
+            deadline=None if n_output else self.deadline,
+        )
+        self.max_simulation_s = max(self.max_simulation_s, sim.wall_s)
+        if sim.fallback_from is not None:
+            self.n_fallbacks += 1
+            log.warning(
+                "iteration %d: %s; fell back to %s (%s)", k, sim.fallback_from, sim.method, sim.status.name
+            )
+        return sim
+
+    def consider(self, lam, err, y, k) -> None:
+        if self.closest is None or err < self.closest[1]:
+            self.closest = (lam.copy(), err, y, k)
+
+    def ending(self, reason: Status, detail: str) -> tuple[Status, Status | None, str]:
+        """(status, secondary status, detail); once the primary task is met, a failure ends its phase."""
+        if self.met is not None and not self.secondary_phase:
+            return Status.converged, None, detail
+        if self.met is not None and reason is not Status.converged:
+            return Status.converged, reason, f"The secondary phase ended: {reason.value} {detail}".strip()
+        if self.met is not None:
+            return Status.converged, Status.converged, detail
+        return reason, None, detail
+
+    def over_budget(self) -> bool:
+        return time.perf_counter() > self.deadline
+
+
 def plan(
     problem: PlanningProblem, options: PlannerOptions = PlannerOptions(), *, n_output: int = 401
 ) -> PlanResult:
-    """Run Eq. 46/47 from ``problem.lambda0``; then simulate the final plan on ``n_output`` samples.
+    """Run Eq. 46/47 from ``problem.lambda0``; then simulate the returned plan on ``n_output`` samples.
 
-    With ``stop_rule="secondary"`` the run goes on after the first |0e| < tol and
-    returns the last iterate that satisfied |0e| < tol.
+    Returns the converged iterate (with ``stop_rule="secondary"``: the last one
+    with |0e| < tol), or, if the run fails, the iterate with the smallest |0e|.
     """
     start = time.perf_counter()
-    basis, model = problem.basis, problem.model
-    p = model.pack()
-    c = output_matrix(p)
-    lam = basis.check(problem.lambda0).copy()
-    target = np.asarray(problem.target, dtype=float)
+    run = _Run(problem, options, start + options.max_wall_s)
     task = problem.task if options.decay[1] > 0 else None
     if problem.task is not None and task is None:
         log.warning("secondary task %r is ignored: its decay rate gamma1 is 0", problem.task.name)
-    history: list[Iteration] = []
-    best = None  # (lambda, |0e|, y) of the last iterate with |0e| < tol
-    err, y = np.inf, np.full(3, np.nan)
-    e0_first, prev_value, n_secondary = None, None, 0
-    status = Status.max_iterations
+    status, secondary, detail = _iterate_ecsa(run, task)
+    lam, err, y, k_best = run.met or run.closest or (problem.lambda0, np.nan, np.full(3, np.nan), 0)
+    if status is not Status.converged:
+        detail = f"{detail} Stored: iteration {k_best}, the smallest |0e| = {err:.3g} reached.".strip()
+    traj = run.simulate(k_best, lam, n_output=n_output) if n_output else None
+    if traj is not None and not traj.success:
+        status, detail = Status.integrator_failure, f"{detail} The returned plan's trajectory: {traj.message}"
+    wall = time.perf_counter() - start
+    log.info(
+        "%s after %d iterations, |0e| = %.3e, %.2f s. %s", status.name, len(run.history), err, wall, detail
+    )
+    return PlanResult(
+        status, lam, len(run.history), err, y, run.history, traj, wall,
+        secondary_status=secondary,
+        detail=detail,
+        n_fallbacks=run.n_fallbacks,
+        max_simulation_s=run.max_simulation_s,
+    )  # fmt: skip
+
+
+def _iterate_ecsa(run: _Run, task: SecondaryTask | None) -> tuple[Status, Status | None, str]:
+    """Eqs. 46/47 with the fixed decay rates; returns how the run ended."""
+    problem, options = run.problem, run.options
+    p = problem.model.pack()
+    c = output_matrix(p)
+    lam = problem.basis.check(problem.lambda0).copy()
+    lam_scale = max(float(np.linalg.norm(lam)), 1.0)
+    target = np.asarray(problem.target, dtype=float)
+    e_first, prev_value, n_secondary = None, None, 0
+    run.secondary_phase = options.stop_rule == "secondary" and task is not None
     for k in range(options.max_iter + options.secondary_max_iter + 1):
+        if run.over_budget():
+            return run.ending(Status.time_limit, f"{options.max_wall_s:g} s used by iteration {k}.")
         t_iter = time.perf_counter()
-        sim = simulate(model, basis, lam, problem.x0, options=options.integrator)
+        sim = run.simulate(k, lam)
         if not sim.success:
-            log.warning("iteration %d: integrator failed: %s", k, sim.message)
-            status = Status.converged if best else Status.integrator_failure
-            break
+            return run.ending(Status.integrator_failure, f"Iteration {k}: {sim.message}")
         y = output(sim.x_final, p)
         e0 = y - target
         err = float(np.linalg.norm(e0))
-        e0_first = err if e0_first is None else e0_first
-        value, j1 = (np.nan, None) if task is None else task.value_and_jacobian(sim, basis, lam)
-        if not np.isfinite(err) or err > DIVERGENCE_FACTOR * max(e0_first, 1.0):
-            _record(history, k, err, value, np.nan, np.nan, sim, t_iter)
-            status = Status.converged if best else Status.diverged
-            break
+        e_first = err if e_first is None else e_first
+        value, j1 = (np.nan, None) if task is None else task.value_and_jacobian(sim, problem.basis, lam)
+        if not np.isfinite(err) or err > DIVERGENCE_FACTOR * max(e_first, 1.0):
+            _record(run, k, err, value, np.nan, np.nan, sim, t_iter)
+            return run.ending(Status.diverged, f"Iteration {k}: |0e| = {err:.3g} from {e_first:.3g}.")
+        run.consider(lam, err, y, k)
         if err < options.tol:
-            best = (lam.copy(), err, y)
-            done = options.stop_rule == "first" or task is None
-            if done or _secondary_done(value, prev_value, n_secondary, options):
-                _record(history, k, err, value, 0.0, np.nan, sim, t_iter)
-                status = Status.converged
-                break
+            run.met = (lam.copy(), err, y, k)
+            if not run.secondary_phase:
+                _record(run, k, err, value, 0.0, np.nan, sim, t_iter)
+                return run.ending(Status.converged, "")
+            if n_secondary >= options.secondary_max_iter:
+                _record(run, k, err, value, 0.0, np.nan, sim, t_iter)
+                return run.ending(Status.max_iterations, f"{n_secondary} secondary iterations.")
+            if prev_value is not None and (prev_value - value) < options.secondary_rtol * abs(prev_value):
+                _record(run, k, err, value, 0.0, np.nan, sim, t_iter)
+                return run.ending(Status.converged, "")
             n_secondary += 1
             prev_value = value
         elif k >= options.max_iter:
-            _record(history, k, err, value, np.nan, np.nan, sim, t_iter)
-            status = Status.converged if best else Status.max_iterations
-            break
+            _record(run, k, err, value, np.nan, np.nan, sim, t_iter)
+            return run.ending(Status.max_iterations, f"|0e| = {err:.3g} after {k} iterations.")
         step, cond = _step(c @ sim.jacobian, e0, j1, value, options.decay)
         if step is None:
-            _record(history, k, err, value, np.nan, cond, sim, t_iter)
-            status = Status.converged if best else Status.singular
-            break
-        _record(history, k, err, value, float(np.linalg.norm(step)), cond, sim, t_iter)
+            _record(run, k, err, value, np.nan, cond, sim, t_iter)
+            return run.ending(Status.singular, f"Iteration {k}: cond(0G) = {cond:.3g}.")
+        _record(run, k, err, value, float(np.linalg.norm(step)), cond, sim, t_iter)
         lam = lam - step
-    else:
-        status = Status.converged if best else Status.max_iterations
-    if status is Status.converged:
-        lam, err, y = best
-    traj = simulate(
-        model, basis, lam, problem.x0, n_output=n_output, sensitivity=False, options=options.integrator
-    )
-    wall = time.perf_counter() - start
-    log.info("%s after %d iterations, |0e| = %.3e, %.2f s", status.name, len(history), err, wall)
-    return PlanResult(status, lam, len(history), err, y, history, traj, wall)
-
-
-def _secondary_done(value, prev_value, n_secondary, options) -> bool:
-    if n_secondary >= options.secondary_max_iter:
-        return True
-    if prev_value is None:
-        return False
-    return (prev_value - value) < options.secondary_rtol * abs(prev_value)
+        if not np.linalg.norm(lam) <= LAMBDA_GROWTH * lam_scale:
+            return run.ending(
+                Status.diverged, f"Iteration {k}: |lambda| = {np.linalg.norm(lam):.3g}, from {lam_scale:.3g}."
+            )
+    return run.ending(Status.max_iterations, "")
 
 
 def _step(j0, e0, j1, value, decay):
     """The update of Eq. 46 (j1 None) or Eq. 47; None if 0G is singular."""
+    if not (np.all(np.isfinite(j0)) and (j1 is None or np.all(np.isfinite(j1)))):
+        return None, np.inf
     g = j0 @ j0.T
     cond = float(np.linalg.cond(g))
     if not np.isfinite(cond) or cond > SINGULAR_COND:
         return None, cond
     g_inv_j0 = np.linalg.solve(g, j0)  # 0G^-1 0J
     step = decay[0] * (j0.T @ np.linalg.solve(g, e0))
-    if j1 is not None:
-        j1_pinv = j1 / float(j1 @ j1)  # 1J^T 1G^-1
-        projected = j1_pinv - j0.T @ (g_inv_j0 @ j1_pinv)  # 0P 1J#
-        step = step + decay[1] * projected * value
+    if j1 is not None and decay[1] > 0:
+        norm2 = float(j1 @ j1)
+        if norm2 > 0:
+            j1_pinv = j1 / norm2  # 1J^T 1G^-1
+            projected = j1_pinv - j0.T @ (g_inv_j0 @ j1_pinv)  # 0P 1J#
+            step = step + decay[1] * projected * value
     return step, cond
 
 
-def _record(history, k, err, value, step_norm, cond, sim, t_iter):
+def _record(run, k, err, value, step_norm, cond, sim, t_iter):
     it = Iteration(k, err, float(value), step_norm, cond, sim.n_steps, time.perf_counter() - t_iter)
-    history.append(it)
+    run.history.append(it)
     log.info(
         "k=%3d |0e|=%.3e 1K=%.6g |dlam|=%.3e cond(0G)=%.3g steps=%d %.3fs",
         it.k,

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from slipplan.validation import check
+
 STANDARD_GRAVITY = 9.81  # m/s^2, as in READING.md (F_Z = m g / 2)
 
 
@@ -39,8 +41,7 @@ class Robot:
 
     def __post_init__(self) -> None:
         for field in ("half_axle", "wheel_radius", "mass", "inertia", "wheel_inertia"):
-            if not getattr(self, field) > 0:
-                raise ValueError(f"Robot.{field} must be positive, got {getattr(self, field)!r}")
+            check(f"robot.{field}", getattr(self, field))
 
     @property
     def static_wheel_load(self) -> float:

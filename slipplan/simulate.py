@@ -1,20 +1,32 @@
 """Simulation of the switched system with its variational equation (Eqs. 9, 11, 45).
 
-The integrator is LSODA (ODEPACK, through :func:`scipy.integrate.odeint`) with a
-compiled right-hand side and a banded, compiled Jacobian.  Where LSODA fails (a
-step-size collapse along a switching surface, too much work), the run is
-repeated with Radau and the result says so.  Nothing here raises on an
-integration failure: the result carries ``status`` and ``message``.
+Three integrators, each with a compiled right-hand side and a banded, compiled Jacobian:
+
+* ``LSODA`` (ODEPACK, :func:`scipy.integrate.odeint`) for the planner's
+  simulations of the augmented system on [0, T] (the fastest path);
+* ``BDF`` (VODE's variable-coefficient BDF, :class:`scipy.integrate.ode`) for
+  the dense output and the local re-integrations that locate switches.  LSODA
+  starts every integration in its non-stiff Adams mode; restarted inside the
+  stiff start-up transient (an output at t = 1e-9 s) it can stall there for its
+  whole step budget, which a pure BDF method cannot;
+* ``Radau`` (:func:`scipy.integrate.solve_ivp`) as the fallback, logged by the planner.
+
+Every integration has a work budget (``max_steps``) and a wall-clock budget
+(``max_wall_s``).  Nothing here raises on an integration failure: the result's
+``status`` (a :class:`SimulationStatus`) and ``message`` say what happened.
+Invalid input (a NaN in lambda or x0, a wrong shape) raises
+:class:`~slipplan.validation.InvalidValue`.
 """
 
 from __future__ import annotations
 
+import enum
 import time
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import odeint, solve_ivp
+from scipy.integrate import ode, odeint, solve_ivp
 from scipy.optimize import brentq
 
 from slipplan.basis import FourierBasis
@@ -29,32 +41,49 @@ from slipplan.sensitivity import (
     augmented_rhs,
     augmented_size,
 )
+from slipplan.validation import InvalidValue, check
 
 MODES = ("braking", "driving")
+METHODS = ("LSODA", "BDF", "Radau")
+#: The sensitivity columns J and the slip task's gradient start at exactly 0; an absolute
+#: tolerance of atol on them kept LSODA in its Adams mode for 200,000 steps inside the
+#: start-up transient (issue 8's reproducer).  They are held to rtol and this multiple of atol.
+SENSITIVITY_ATOL_RATIO = 100.0
+
+
+class SimulationStatus(enum.Enum):
+    """Outcome of one simulation; each value is its message."""
+
+    success = "Integration successful."
+    work_limit = "The integrator used its step budget; raise planner.max_steps or loosen planner.rtol."
+    time_limit = "The integrator used its time budget; raise planner.max_simulation_s."
+    failed = "The integrator failed (step size too small, or a non-finite state)."
 
 
 @dataclass(frozen=True)
 class IntegratorOptions:
-    """Tolerances and limits of the integrator.
+    """Tolerances and budgets of the integrator.
 
-    ``rtol``/``atol`` apply to every component of the augmented state, the
-    variational equation included, so J(T) is as accurate as x(T).
+    ``rtol`` applies to every component of the augmented state, ``atol`` to the
+    state and the integrals and ``SENSITIVITY_ATOL_RATIO * atol`` to the
+    sensitivities.  ``max_steps`` bounds the steps of one integration and
+    ``max_wall_s`` its wall-clock time; ``fallback`` is tried when the primary
+    method fails (None: no fallback).
     """
 
     rtol: float = 1e-8
     atol: float = 1e-10
     max_steps: int = 200_000
+    max_wall_s: float = 20.0
     fallback: str | None = "Radau"
-    #: LSODA's highest Adams (non-stiff) order (ODEPACK's default 12).  Lowering it
-    #: to 1 cuts one case (concrete, Fig. 3's lambda_0: 8,383 -> 559 steps) but
-    #: makes the planning runs 10-20x slower, so it stays at 12.
-    max_order_nonstiff: int = 12
 
     def __post_init__(self) -> None:
-        if not (0 < self.rtol < 1 and self.atol > 0):
-            raise ValueError("need 0 < rtol < 1 and atol > 0")
-        if self.max_steps < 1:
-            raise ValueError("max_steps must be >= 1")
+        check("planner.rtol", self.rtol)
+        check("planner.atol", self.atol)
+        check("planner.max_steps", self.max_steps)
+        check("planner.max_simulation_s", self.max_wall_s)
+        if self.fallback not in (None, *METHODS):
+            raise InvalidValue(f"planner.fallback: must be one of {METHODS} or null, got {self.fallback!r}")
 
 
 @dataclass(frozen=True)
@@ -80,9 +109,10 @@ class SimulationResult:
     jacobian: np.ndarray | None  # J(T), (10, s)
     slip_jacobian: np.ndarray | None  # int dH/dx J dt, (s,)
     integrals: dict[str, float]
-    status: str  # "success" or "failure"
+    status: SimulationStatus
     message: str
-    method: str
+    method: str  # the method that produced the result
+    fallback_from: str | None  # the primary method's failure message, if the fallback was used
     n_steps: int
     n_rhs: int
     n_jac: int
@@ -90,58 +120,148 @@ class SimulationResult:
 
     @property
     def success(self) -> bool:
-        return self.status == "success"
+        return self.status is SimulationStatus.success
 
     @property
     def x_final(self) -> np.ndarray:
         return self.x[-1]
 
 
-def _lsoda(z0, t_out, args, opts):
+@dataclass(frozen=True)
+class _System:
+    """The augmented system of one simulation and its budgets."""
+
+    args: tuple  # (p, lam, order, omega, n_sens): the extra arguments of the compiled functions
+    z0: np.ndarray
+    atol: np.ndarray
+    opts: IntegratorOptions
+    deadline: float  # time.perf_counter() value
+
+    @property
+    def p(self) -> np.ndarray:
+        return self.args[0]
+
+
+@dataclass
+class _Attempt:
+    t: np.ndarray
+    z: np.ndarray
+    switches: list[Switch]
+    status: SimulationStatus
+    message: str
+    stats: tuple[int, int, int] = (0, 0, 0)  # steps, rhs calls, Jacobian calls
+
+
+class _BudgetExceeded(Exception):
+    def __init__(self, status: SimulationStatus) -> None:
+        self.status = status
+
+
+def _atol_vector(n_sens: int, opts: IntegratorOptions) -> np.ndarray:
+    atol = np.full(augmented_size(n_sens), opts.atol)
+    q = N_STATE + N_STATE * n_sens
+    atol[N_STATE:q] = SENSITIVITY_ATOL_RATIO * opts.atol
+    atol[q + N_INTEGRALS :] = SENSITIVITY_ATOL_RATIO * opts.atol
+    return atol
+
+
+def _lsoda(system: _System, z0: np.ndarray, t_out: np.ndarray) -> _Attempt:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the outcome is read from infodict below
         z, info = odeint(
             augmented_rhs,
             z0,
             t_out,
-            args=args,
+            args=system.args,
             Dfun=augmented_jacobian_banded,
             ml=BAND,
             mu=BAND,
-            rtol=opts.rtol,
-            atol=opts.atol,
-            mxstep=opts.max_steps,
-            mxordn=opts.max_order_nonstiff,
+            rtol=system.opts.rtol,
+            atol=system.atol,
+            mxstep=system.opts.max_steps,
             full_output=True,
             tfirst=True,
         )
-    ok = info["message"] == "Integration successful." and np.all(np.isfinite(z))
     stats = (int(info["nst"][-1]), int(info["nfe"][-1]), int(info["nje"][-1]))
-    return z, ok, info["message"], stats
+    message = info["message"]
+    if message.startswith("Excess work"):
+        status = SimulationStatus.work_limit
+    elif message == "Integration successful." and np.all(np.isfinite(z)):
+        status = SimulationStatus.success
+    else:
+        status = SimulationStatus.failed
+        message = message if message != "Integration successful." else "the state became non-finite"
+    return _Attempt(t_out, z, [], status, f"LSODA: {message}", stats)
 
 
-def _solve_ivp(method, z0, t_out, args, opts, events=None):
-    """scipy's solve_ivp, with switch events when ``events`` is given."""
-    kw = (
-        dict(jac=augmented_jacobian_dense)
-        if method == "Radau"
-        else dict(jac=augmented_jacobian_banded, lband=BAND, uband=BAND)
+def _bdf(system: _System, z0: np.ndarray, t_out: np.ndarray) -> _Attempt:
+    """VODE's BDF from ``z0`` at t_out[0] to every later t_out; the deadline is checked at each."""
+    solver = ode(augmented_rhs, augmented_jacobian_banded)
+    solver.set_integrator(
+        "vode",
+        method="bdf",
+        rtol=system.opts.rtol,
+        atol=system.atol,
+        lband=BAND,
+        uband=BAND,
+        nsteps=system.opts.max_steps,
     )
-    sol = solve_ivp(
-        augmented_rhs,
-        (t_out[0], t_out[-1]),
-        z0,
-        method=method,
-        t_eval=t_out,
-        args=args,
-        rtol=opts.rtol,
-        atol=opts.atol,
-        events=events,
-        **kw,
+    solver.set_initial_value(z0, t_out[0]).set_f_params(*system.args).set_jac_params(*system.args)
+    z = np.empty((t_out.size, z0.size))
+    z[0] = z0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for j in range(1, t_out.size):
+            z[j] = solver.integrate(t_out[j])
+            code = solver.get_return_code()
+            if code == -1:
+                return _Attempt(t_out[:j], z[:j], [], SimulationStatus.work_limit, "BDF: excess work")
+            if code < 0 or not np.all(np.isfinite(z[j])):
+                return _Attempt(t_out[:j], z[:j], [], SimulationStatus.failed, f"BDF: VODE code {code}")
+            if time.perf_counter() > system.deadline:
+                return _Attempt(t_out[:j], z[:j], [], SimulationStatus.time_limit, "BDF: time budget")
+    iwork = solver._integrator.iwork  # VODE's counters: IWORK(11) steps, (12) f calls, (13) Jacobians
+    return _Attempt(
+        t_out, z, [], SimulationStatus.success, "BDF: Integration successful.", tuple(iwork[10:13])
     )
-    ok = sol.status == 0 and np.all(np.isfinite(sol.y))
+
+
+def _radau(system: _System, t_out: np.ndarray, dense: bool) -> _Attempt:
+    """solve_ivp's Radau, with switch events on a dense grid; budgets checked at every call."""
+    calls = [0]
+    max_calls = 10 * system.opts.max_steps
+
+    def rhs(t, z, *args):
+        calls[0] += 1
+        if calls[0] > max_calls:
+            raise _BudgetExceeded(SimulationStatus.work_limit)
+        if time.perf_counter() > system.deadline:
+            raise _BudgetExceeded(SimulationStatus.time_limit)
+        return augmented_rhs(t, z, *args)
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = solve_ivp(
+                rhs,
+                (t_out[0], t_out[-1]),
+                system.z0,
+                method="Radau",
+                t_eval=t_out,
+                args=system.args,
+                rtol=system.opts.rtol,
+                atol=system.atol,
+                jac=augmented_jacobian_dense,
+                events=_switch_events(system.p) if dense else None,
+            )
+    except _BudgetExceeded as stop:
+        return _Attempt(t_out[:1], system.z0[None, :], [], stop.status, f"Radau: {stop.status.value}")
     stats = (0, int(sol.nfev), int(sol.njev))  # solve_ivp does not report its step count
-    return sol, ok, sol.message, stats
+    if sol.status != 0 or not np.all(np.isfinite(sol.y)):
+        return _Attempt(t_out[:1], system.z0[None, :], [], SimulationStatus.failed, f"Radau: {sol.message}")
+    if dense:
+        return _Attempt(*_merge_events(sol), SimulationStatus.success, f"Radau: {sol.message}", stats)
+    return _Attempt(sol.t, sol.y.T, [], SimulationStatus.success, f"Radau: {sol.message}", stats)
 
 
 def _switch_events(p):
@@ -167,64 +287,70 @@ def simulate(
     n_output: int = 0,
     sensitivity: bool = True,
     options: IntegratorOptions = IntegratorOptions(),
-    method: str = "LSODA",
+    method: str | None = None,
     switch_location: str = "refine",
+    deadline: float | None = None,
 ) -> SimulationResult:
     """Simulate x from x0 over [0, T] under u = Ps lambda, with J(t) if ``sensitivity``.
 
     Parameters
     ----------
     n_output : int
-        0 returns only t = 0 and T (what the planner needs; ODEPACK's LSODA
-        through odeint, the fastest path).  Otherwise a uniform grid of
-        ``n_output`` points (plus a geometric grid over the start-up transient)
-        and every braking/driving switch time.
+        0 returns only t = 0 and T (what the planner needs).  Otherwise a uniform
+        grid of ``n_output`` points (plus a geometric grid over the start-up
+        transient) and every braking/driving switch time.
+    method : {"LSODA", "BDF", "Radau"} or None
+        The primary method; None: LSODA for n_output = 0, BDF otherwise.  On
+        failure ``options.fallback`` is tried.
     switch_location : {"refine", "events"}
-        "refine": LSODA samples the grid, and each change of mode between two
-        samples is located by root-finding the switching function on a local
-        re-integration (fast; a switch and its reversal inside one sample
-        interval are not seen).  "events": solve_ivp's event location at every
-        step (sees every switch, about 5x slower).
-    method : {"LSODA", "Radau"}
-        The primary method; on failure ``options.fallback`` is tried.
+        "refine": each change of mode between two samples is located by Brent's
+        method on a local re-integration (a switch and its reversal inside one
+        sample interval are not seen).  "events": Radau's event location at
+        every step (sees every switch, about 5x slower).
+    deadline : float, optional
+        A time.perf_counter() value; the budget is the earlier of it and ``options.max_wall_s``.
     """
     lam = basis.check(lam)
     x0 = np.asarray(x0, dtype=float)
-    if x0.shape != (N_STATE,):
-        raise ValueError(f"x0 must have shape (10,), got {x0.shape}")
-    p = model.pack()
+    if x0.shape != (N_STATE,) or not np.all(np.isfinite(x0)):
+        raise InvalidValue(f"x0: must be 10 finite numbers, got {x0.tolist()}")
+    dense = n_output > 0
+    if method is None:
+        method = "BDF" if dense else "LSODA"
+    if method not in METHODS or switch_location not in ("refine", "events"):
+        raise InvalidValue(f"method: must be one of {METHODS}, got {method!r} / {switch_location!r}")
     n_sens = basis.n_params if sensitivity else 0
     z0 = np.zeros(augmented_size(n_sens))
     z0[:N_STATE] = x0
-    args = (p, lam, basis.order, basis.omega, n_sens)
     start = time.perf_counter()
-    dense = n_output > 0
+    limit = start + options.max_wall_s
+    system = _System(
+        (model.pack(), lam, basis.order, basis.omega, n_sens),
+        z0,
+        _atol_vector(n_sens, options),
+        options,
+        limit if deadline is None else min(limit, deadline),
+    )
     t_grid = _output_grid(basis.horizon, n_output) if dense else np.array([0.0, basis.horizon])
-    attempts = [method] + ([options.fallback] if options.fallback and options.fallback != method else [])
-    for used in attempts:
-        t_out, z, switches, ok, msg, stats = _integrate(
-            used, z0, t_grid, args, options, p, dense, switch_location
-        )
-        if ok:
-            break
-    msg = msg if used == method else f"{method} failed; {used}: {msg}"
-    wall = time.perf_counter() - start
-    return _result(basis, lam, p, t_out, z, n_sens, switches, ok, msg, used, stats, wall)
+    if switch_location == "events" and dense:
+        method = "Radau"
+    attempt = _integrate(method, system, t_grid, dense)
+    used, fallback_from = method, None
+    fallback = options.fallback
+    if attempt.status is not SimulationStatus.success and fallback and fallback != method:
+        fallback_from, used = attempt.message, fallback
+        attempt = _integrate(fallback, system, t_grid, dense)
+        attempt.message = f"{fallback_from}; fell back to {attempt.message}"
+    return _result(basis, lam, system, attempt, n_sens, used, fallback_from, time.perf_counter() - start)
 
 
-def _integrate(method, z0, t_grid, args, opts, p, dense, switch_location):
-    """One attempt: (t, z, switches, ok, message, stats)."""
-    if method == "LSODA" and (not dense or switch_location == "refine"):
-        z, ok, msg, stats = _lsoda(z0, t_grid, args, opts)
-        if ok and dense:
-            return (*_refine_switches(t_grid, z, args, opts, p), ok, msg, stats)
-        return t_grid, z, [], ok, msg, stats
-    sol, ok, msg, stats = _solve_ivp(method, z0, t_grid, args, opts, _switch_events(p) if dense else None)
-    if not ok:
-        return t_grid[:1], z0[None, :], [], ok, msg, stats
-    if dense:
-        return (*_merge_events(sol), ok, msg, stats)
-    return sol.t, sol.y.T, [], ok, msg, stats
+def _integrate(method: str, system: _System, t_grid: np.ndarray, dense: bool) -> _Attempt:
+    if method == "Radau":
+        return _radau(system, t_grid, dense)
+    attempt = (_lsoda if method == "LSODA" else _bdf)(system, system.z0, t_grid)
+    if attempt.status is SimulationStatus.success and dense:
+        return _refine_switches(system, attempt)
+    return attempt
 
 
 START_UP_SAMPLES = 40  # geometric samples on [1e-9 s, 1e-2 T]: the start-up transient is microseconds long
@@ -235,34 +361,43 @@ def _output_grid(horizon: float, n_output: int) -> np.ndarray:
     return np.union1d(np.linspace(0.0, horizon, n_output), start_up)
 
 
-def _refine_switches(t_grid, z, args, opts, p):
-    """Locate each mode change between samples by Brent's method on x(t) from the earlier sample."""
-    n = z.shape[0]
-    g = np.array([switching_function(z[j, :N_STATE], p) for j in range(n)])
+def _refine_switches(system: _System, attempt: _Attempt) -> _Attempt:
+    """Locate each mode change between samples by Brent's method on x(t), re-integrated locally.
+
+    The bracket's ends are the two samples themselves, so their signs always
+    differ; a failed local re-integration fails the whole simulation.
+    """
+    t_grid, z, p = attempt.t, attempt.z, system.p
+    g = np.array([switching_function(z[j, :N_STATE], p) for j in range(z.shape[0])])
     drive = g > 0
     found = []
     for wheel in (0, 1):
         for j in np.flatnonzero(drive[1:, wheel] != drive[:-1, wheel]):
-            t0, t1, z_start = t_grid[j], t_grid[j + 1], z[j]
+            t0, t1 = t_grid[j], t_grid[j + 1]
 
-            def state_at(t, t0=t0, z_start=z_start):
-                if t <= t0:
-                    return z_start
-                zz, _, _, _ = _lsoda(z_start, np.array([t0, t]), args, opts)
-                return zz[-1]
+            def state_at(t, j=j, t0=t0, t1=t1):
+                if t <= t0 or t >= t1:
+                    return z[j] if t <= t0 else z[j + 1]
+                local = _bdf(system, z[j], np.array([t0, t]))
+                if local.status is not SimulationStatus.success:
+                    raise _BudgetExceeded(local.status)
+                return local.z[-1]
 
             def g_at(t, wheel=wheel, state_at=state_at):
                 return switching_function(state_at(t)[:N_STATE], p)[wheel]
 
-            ts = brentq(g_at, t0, t1, xtol=1e-12 * max(1.0, t1), rtol=1e-12)
-            found.append((ts, wheel + 1, MODES[int(drive[j + 1, wheel])], state_at(ts)))
+            try:
+                ts = brentq(g_at, t0, t1, xtol=1e-12 * max(1.0, t1), rtol=1e-12)
+                found.append((ts, wheel + 1, MODES[int(drive[j + 1, wheel])], state_at(ts)))
+            except _BudgetExceeded as stop:
+                return _Attempt(t_grid, z, [], stop.status, f"switch location: {stop.status.value}")
     if not found:
-        return t_grid, z, []
+        return attempt
     t_all = np.concatenate([t_grid, [f[0] for f in found]])
     z_all = np.concatenate([z, np.array([f[3] for f in found])])
     order = np.argsort(t_all, kind="stable")
     switches = sorted((Switch(float(f[0]), f[1], f[2]) for f in found), key=lambda s: s.time)
-    return t_all[order], z_all[order], switches
+    return _Attempt(t_all[order], z_all[order], switches, attempt.status, attempt.message, attempt.stats)
 
 
 def _merge_events(sol):
@@ -279,36 +414,39 @@ def _merge_events(sol):
     return t[order], np.concatenate(states)[order], sorted(switches, key=lambda s: s.time)
 
 
-def _result(basis, lam, p, t, z, n_sens, switches, ok, msg, method, stats, wall):
+def _result(basis, lam, system, attempt, n_sens, method, fallback_from, wall) -> SimulationResult:
+    ok = attempt.status is SimulationStatus.success
+    t, z = attempt.t, attempt.z
     xs = z[:, :N_STATE]
-    u = basis.controls(t, lam)
     n = t.size
     s_long = np.full((n, 2), np.nan)
     s_lat = np.full((n, 2), np.nan)
     driving = np.zeros((n, 2), dtype=bool)
     if ok:
         for j in range(n):
-            s_long[j], s_lat[j], _, driving[j] = wheel_slips(xs[j], p)
+            s_long[j], s_lat[j], _, driving[j] = wheel_slips(xs[j], system.p)
     q = N_STATE + N_STATE * n_sens
-    integrals = dict(zip(INTEGRAL_NAMES, map(float, z[-1, q : q + N_INTEGRALS]), strict=True))
-    jac = z[-1, N_STATE:q].reshape(n_sens, N_STATE).T.copy() if n_sens else None
-    slip_jac = z[-1, q + N_INTEGRALS :].copy() if n_sens else None
+    values = z[-1, q : q + N_INTEGRALS] if ok else np.full(N_INTEGRALS, np.nan)
+    integrals = dict(zip(INTEGRAL_NAMES, map(float, values), strict=True))
+    jac = z[-1, N_STATE:q].reshape(n_sens, N_STATE).T.copy() if n_sens and ok else None
+    slip_jac = z[-1, q + N_INTEGRALS :].copy() if n_sens and ok else None
     return SimulationResult(
         t=t,
         x=xs,
-        u=u,
+        u=basis.controls(t, lam),
         s_long=s_long,
         s_lat=s_lat,
         driving=driving,
-        switches=switches,
+        switches=attempt.switches,
         jacobian=jac,
         slip_jacobian=slip_jac,
         integrals=integrals,
-        status="success" if ok else "failure",
-        message=msg.strip(),
+        status=attempt.status,
+        message=attempt.message.strip(),
         method=method,
-        n_steps=stats[0],
-        n_rhs=stats[1],
-        n_jac=stats[2],
+        fallback_from=fallback_from,
+        n_steps=attempt.stats[0],
+        n_rhs=attempt.stats[1],
+        n_jac=attempt.stats[2],
         wall_s=wall,
     )

@@ -10,10 +10,8 @@ from __future__ import annotations
 import datetime as dt
 import importlib.metadata as md
 import json
-import os
 import platform
 import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +19,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from slipplan.atomic import write_atomic
 from slipplan.planner import PlanResult
 from slipplan.sensitivity import INTEGRAL_NAMES
 
@@ -91,25 +90,6 @@ def write_parquet(df: pd.DataFrame, path: Path, meta: dict) -> None:
     write_atomic(path, lambda tmp: pq.write_table(table, tmp))
 
 
-def write_atomic(path: Path, writer) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        writer(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_radius: float) -> pd.DataFrame:
     """The final plan's trajectory in the paper's original coordinates (theta, phi_i in rad)."""
     tr = result.trajectory
@@ -173,12 +153,15 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
         "lambda": [float(v) for v in result.lam],
         "y_final": [float(v) for v in result.y_final],
         "status": result.status.name,
+        "secondary_status": result.secondary_status.name if result.secondary_status else "none",
         "message": result.message,
         "converged": result.converged,
         "iterations": result.iterations,
         "final_error": result.final_error,
         **{k: float(integrals[k]) for k in INTEGRAL_NAMES},
         "n_switches": len(result.trajectory.switches),
+        "n_fallbacks": result.n_fallbacks,
+        "max_simulation_s": result.max_simulation_s,
         "wall_s": result.wall_s,
     }
     df = pd.DataFrame([row])
@@ -193,6 +176,7 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
                 "objective",
                 "stop_rule",
                 "status",
+                "secondary_status",
                 "message",
             )
         }
@@ -213,6 +197,23 @@ def write_run(spec, result: PlanResult, root: Path) -> Path:
     write_atomic(out / "config.yaml", lambda tmp: Path(tmp).write_text(_yaml(spec.resolved)))
     write_parquet(summary_frame(spec, result), out / "summary.parquet", meta)
     return out
+
+
+RUN_FILES = ("trajectory.parquet", "iterations.parquet", "config.yaml", "summary.parquet")
+
+
+def stored_run_is_complete(out: Path) -> bool:
+    """True if every file of the run in ``out`` exists and its Parquet files are readable."""
+    try:
+        for name in RUN_FILES:
+            path = Path(out) / name
+            if name.endswith(".parquet"):
+                pq.read_metadata(path)
+            elif not path.stat().st_size:
+                return False
+    except (OSError, pa.ArrowException):
+        return False
+    return True
 
 
 def _yaml(data: dict) -> str:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from slipplan.validation import check
+
 
 @dataclass(frozen=True)
 class Surface:
@@ -16,8 +18,8 @@ class Surface:
     c3: float
 
     def __post_init__(self) -> None:
-        if not (self.c1 > 0 and self.c2 > 0 and self.c3 >= 0):
-            raise ValueError(f"surface {self.name!r}: need c1 > 0, c2 > 0, c3 >= 0")
+        for field in ("c1", "c2", "c3"):
+            check(f"surface.{field}", getattr(self, field))
 
     @property
     def peak_slip(self) -> float:

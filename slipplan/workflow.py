@@ -17,10 +17,14 @@ import json
 from pathlib import Path
 
 from hydra import compose, initialize_config_dir
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.errors import HydraException
+from omegaconf.errors import OmegaConfBaseException
 
-from slipplan.config import register_configs, run_id
+from slipplan.atomic import write_atomic
+from slipplan.config import ConfigError, register_configs, run_id, to_run_spec
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 INDEX_DIR = Path(".snakemake") / "slipplan-index"
@@ -39,6 +43,38 @@ def _initialize() -> None:
     if GlobalHydra.instance().is_initialized():
         GlobalHydra.instance().clear()
     initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3")  # stays initialized
+
+
+def job_overrides(overrides: list[str], multirun: bool) -> list[list[str]]:
+    """The override list of every job ``slipplan [-m] overrides`` runs, as Hydra's BasicSweeper makes them."""
+    if not multirun:
+        return [list(overrides)]
+    parser = OverridesParser.create()
+    fixed = [o.input_line for o in parser.parse_overrides(list(overrides)) if not o.is_sweep_override()]
+    cfg = compose_run(fixed, return_hydra_config=True)
+    params = [f"{k}={v}" for k, v in (cfg.hydra.sweeper.params or {}).items()]
+    return BasicSweeper.split_arguments(parser.parse_overrides(params + list(overrides)), None)[0]
+
+
+def validate_jobs(overrides: list[str], multirun: bool) -> int:
+    """Compose and validate every job before any runs; :class:`ConfigError` names the first bad one."""
+    job = overrides
+    try:
+        jobs = job_overrides(overrides, multirun)
+        for job in jobs:
+            to_run_spec(compose_run(job))
+    except (HydraException, OmegaConfBaseException) as err:
+        raise ConfigError(f"{' '.join(job)}: {str(err).strip()}") from None
+    except ConfigError as err:
+        raise ConfigError(f"{err}" + (f" (in the job {' '.join(job)})" if multirun else "")) from None
+    return len(jobs)
+
+
+def release_hydra() -> None:
+    """Clear the compose API's global state, so that ``hydra.main`` can initialize its own."""
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    _initialize.cache_clear()
 
 
 @functools.cache
@@ -70,8 +106,10 @@ def _conf_hash() -> str:
 def sweep_index(name: str) -> list[dict]:
     """[{index, run_id, overrides, cost}] for every run of a sweep (cached on disk)."""
     cache = INDEX_DIR / f"{name}-{_conf_hash()}.json"
-    if cache.exists():
+    try:
         return json.loads(cache.read_text())
+    except (OSError, ValueError):  # missing, or left truncated by an older version: recompute
+        pass
     index = []
     for i, overrides in enumerate(sweep_overrides(name)):
         cfg = compose_run(overrides)
@@ -79,8 +117,7 @@ def sweep_index(name: str) -> list[dict]:
     ids = [r["run_id"] for r in index]
     if len(set(ids)) != len(ids):
         raise ValueError(f"sweep {name!r}: two runs resolve to the same config")
-    cache.parent.mkdir(parents=True, exist_ok=True)
-    cache.write_text(json.dumps(index))
+    write_atomic(cache, lambda tmp: Path(tmp).write_text(json.dumps(index)))
     return index
 
 

@@ -17,7 +17,7 @@ SUMMARY_COLUMNS = (
     "lambda0 lambda y_final status message converged iterations final_error energy_int slip_int "
     "motion_int smooth_int wall_s"
 ).split()
-TIMINGS = {"wall_s"}  # the only columns allowed to differ between two runs of one config
+TIMINGS = {"wall_s", "max_simulation_s"}  # the only columns that may differ between runs
 
 
 def slipplan(*args, cwd=None):

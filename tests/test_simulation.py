@@ -6,7 +6,7 @@ import pytest
 from slipplan.basis import FourierBasis
 from slipplan.model import SlipModel
 from slipplan.paper import PAPER_RUNS
-from slipplan.simulate import IntegratorOptions, simulate
+from slipplan.simulate import SimulationStatus, IntegratorOptions, simulate
 from slipplan.surfaces import SURFACES
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
@@ -158,7 +158,7 @@ def test_paper_start_with_a_wheel_at_rest_stays_finite():
 def test_integrator_failure_is_a_status_not_an_exception():
     model, basis, lam, x0 = fig3_setup()
     res = simulate(model, basis, lam, x0, options=IntegratorOptions(max_steps=5, fallback=None))
-    assert res.status == "failure" and res.message
+    assert res.status is SimulationStatus.work_limit and "max_steps" in res.status.value and res.message
 
 
 @pytest.mark.parametrize("surface", ["snow", "asphalt_dry"])

@@ -1,5 +1,4 @@
-# u = Ps(t) lambda with harmonics up to order p; lambda0 per wheel = head, then tail for the rest
+# u = Ps(t) lambda with harmonics up to order p = 3. lambda0 per wheel: lambda0_head, then
+# lambda0_tail for the rest (the paper's (0.5, 0.01, 0.01, 0.001, ...), the schema's default),
+# or a whole vector in lambda0.
 order: 3
-lambda0_head: [0.5, 0.01, 0.01]
-lambda0_tail: 0.001
-lambda0: null

@@ -1,9 +1,11 @@
-# Eq. 46/47: decay = [gamma0, gamma1]; stop when |y(T) - y_d| < tol
-decay: [0.5, null]      # [gamma0, gamma1]; null gamma1: the objective's own (objective/*.yaml)
-tol: 1.0e-4
-max_iter: 200
-stop_rule: first         # first | secondary
-secondary_rtol: 1.0e-3   # stop_rule=secondary: stop when 1K falls by less than this per iteration
-secondary_max_iter: 500
-rtol: 1.0e-8             # integrator tolerances (state, variational equation, integrals)
-atol: 1.0e-10
+# The planner's settings (Eqs. 46/47, stopping, integrator, budgets). Their defaults live in one
+# place, the core's dataclasses (slipplan/planner.py PlannerOptions, slipplan/simulate.py
+# IntegratorOptions), and their allowed ranges in slipplan/validation.py; this file repeats
+# neither. See every value with `slipplan --cfg job --package planner`; override any of them:
+#   slipplan planner.decay=[0.5,0.1] planner.stop_rule=secondary planner.max_run_s=300
+#   decay        [gamma0, gamma1]; null gamma1: the objective's own (objective/*.yaml)
+#   tol          stop when |y(T) - y_d| < tol;   max_iter, stop_rule (first | secondary)
+#   secondary_rtol, secondary_max_iter           the secondary phase of stop_rule=secondary
+#   rtol, atol, max_steps, max_simulation_s      each simulation's tolerances and budgets
+#   fallback     Radau | BDF | LSODA | none      tried when a simulation fails
+#   max_run_s    the whole run's wall-clock budget
