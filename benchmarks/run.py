@@ -15,9 +15,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from slipplan.config import to_run_spec
 from slipplan.paper import PAPER_RUNS, planning_problem
 from slipplan.planner import plan
 from slipplan.simulate import simulate
+from slipplan.workflow import compose_run
 
 REPEATS = int(os.environ.get("SLIPPLAN_BENCH_REPEATS", "7"))
 
@@ -62,6 +64,10 @@ def main() -> None:
     )
     problem, opts = paper_problem("fig3")
     results["planning_fig3_s"] = median_time(lambda: plan(problem, opts), repeats=max(3, REPEATS // 2))
+    ice = to_run_spec(
+        compose_run(["surface=ice", "scenario=task_park", "basis=fourier3", "planner.method=robust"])
+    )
+    results["planning_ice_robust_s"] = median_time(lambda: plan(ice.problem, ice.options), repeats=5)
     problems = [paper_problem(n) for n in PAPER_RUNS]
     results["paper_runs_total_s"] = median_time(lambda: [plan(p, o) for p, o in problems], repeats=3)
     results["cold_process_cached_s"] = statistics.median(cold_process_s(None) for _ in range(3))

@@ -23,6 +23,7 @@ from slipplan.basis import FourierBasis
 from slipplan.model import FRICTION_TAILS, SlipModel
 from slipplan.objectives import OBJECTIVES, make_task
 from slipplan.paper import LAMBDA0_FIG
+from slipplan.planner import METHODS as PLANNER_METHODS
 from slipplan.planner import STOP_RULES, PlannerOptions, PlanningProblem
 from slipplan.robot import Robot
 from slipplan.simulate import METHODS, IntegratorOptions
@@ -40,6 +41,7 @@ StopRule = _choices("StopRule", STOP_RULES)
 FrictionTail = _choices("FrictionTail", FRICTION_TAILS)
 Objective = _choices("Objective", OBJECTIVES)
 Fallback = _choices("Fallback", (*METHODS, "none"))
+Method = _choices("Method", PLANNER_METHODS)
 
 _MODEL, _PLANNER, _INTEGRATOR = SlipModel(), PlannerOptions(), IntegratorOptions()
 
@@ -105,6 +107,10 @@ class PlannerConf:
     secondary_rtol: float = _PLANNER.secondary_rtol
     secondary_max_iter: int = _PLANNER.secondary_max_iter
     max_run_s: float = _PLANNER.max_wall_s
+    method: Method = Method[_PLANNER.method]
+    damping0: float = _PLANNER.damping0
+    damping_factor: float = _PLANNER.damping_factor
+    damping_max: float = _PLANNER.damping_max
     rtol: float = _INTEGRATOR.rtol
     atol: float = _INTEGRATOR.atol
     max_steps: int = _INTEGRATOR.max_steps
@@ -245,6 +251,10 @@ def to_run_spec(cfg: DictConfig) -> RunSpec:
         secondary_rtol=pl["secondary_rtol"],
         secondary_max_iter=pl["secondary_max_iter"],
         max_wall_s=pl["max_run_s"],
+        method=pl["method"],
+        damping0=pl["damping0"],
+        damping_factor=pl["damping_factor"],
+        damping_max=pl["damping_max"],
         integrator=IntegratorOptions(
             rtol=pl["rtol"],
             atol=pl["atol"],

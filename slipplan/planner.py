@@ -22,12 +22,14 @@ from slipplan.basis import FourierBasis
 from slipplan.dynamics import output, output_matrix
 from slipplan.model import SlipModel
 from slipplan.objectives import SecondaryTask
+from slipplan.reachability import out_of_reach
 from slipplan.simulate import IntegratorOptions, SimulationResult, simulate
 from slipplan.validation import InvalidValue, check, check_each, require
 
 log = logging.getLogger("slipplan.planner")
 
 STOP_RULES = ("first", "secondary")
+METHODS = ("ecsa", "robust")
 DIVERGENCE_FACTOR = 1e3  # an error this many times the initial one counts as divergence
 LAMBDA_GROWTH = 1e3  # |lambda| this many times max(|lambda0|, 1) counts as divergence
 SINGULAR_COND = 1e12  # condition number of the mobility matrix 0G treated as singular
@@ -44,6 +46,7 @@ class Status(enum.Enum):
     integrator_failure = "The integrator failed; tighten planner.rtol/atol or check the start state."
     diverged = "The error or lambda grew without bound; lower planner.decay (gamma0)."
     time_limit = "The run used its time budget planner.max_run_s before it ended; raise it."
+    infeasible = "The target is out of reach: no plan in this basis gets there."
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,14 @@ class PlannerOptions:
         value's relative decrease per iteration is below ``secondary_rtol``
         (or ``secondary_max_iter`` extra iterations).
     max_wall_s : the run's wall-clock budget, checked before every simulation.
+    method : "ecsa" iterates Eqs. 46/47 with the fixed decay rates (the paper's);
+        "robust" is Levenberg-Marquardt on the same endpoint map: a step
+        lambda -= 0J^T (0G + mu I)^-1 0e is accepted only if |0e| does not grow,
+        mu = damping * trace(0G)/3 shrinks by ``damping_factor`` after an accepted
+        step and grows by it after a rejected one; past ``damping_max`` the run
+        ends ``infeasible``.  The secondary task's step goes through the damped
+        null-space projector I - 0J^T (0G + mu I)^-1 0J and is dropped from a
+        rejected trial first.
     """
 
     decay: tuple[float, float] = (0.5, 0.0)
@@ -64,6 +75,10 @@ class PlannerOptions:
     secondary_rtol: float = 1e-3
     secondary_max_iter: int = 500
     max_wall_s: float = 60.0
+    method: str = "ecsa"
+    damping0: float = 1e-3
+    damping_factor: float = 10.0
+    damping_max: float = 1e8
     integrator: IntegratorOptions = IntegratorOptions()
 
     def __post_init__(self) -> None:
@@ -75,6 +90,10 @@ class PlannerOptions:
         for key in ("tol", "max_iter", "secondary_rtol", "secondary_max_iter"):
             check(f"planner.{key}", getattr(self, key))
         check("planner.max_run_s", self.max_wall_s)
+        if self.method not in METHODS:
+            raise InvalidValue(f"planner.method: must be one of {METHODS}, got {self.method!r}")
+        for key in ("damping0", "damping_factor", "damping_max"):
+            check(f"planner.{key}", getattr(self, key))
 
 
 @dataclass(frozen=True)
@@ -98,6 +117,8 @@ class PlanningProblem:
 
 @dataclass
 class Iteration:
+    """One simulation with sensitivities: the iterate's errors and the step taken from it."""
+
     k: int
     error_norm: float
     secondary_value: float
@@ -105,6 +126,8 @@ class Iteration:
     cond_G: float
     n_steps: int
     wall_s: float
+    accepted: bool = True  # robust: False for a trial step that was rejected
+    damping: float = np.nan  # robust: the mu of the step taken from this iterate
 
 
 @dataclass
@@ -206,11 +229,19 @@ def plan(
     task = problem.task if options.decay[1] > 0 else None
     if problem.task is not None and task is None:
         log.warning("secondary task %r is ignored: its decay rate gamma1 is 0", problem.task.name)
-    status, secondary, detail = _iterate_ecsa(run, task)
+    unreachable = out_of_reach(problem.model, problem.x0, problem.target, problem.basis.horizon)
+    if unreachable:
+        status, secondary, detail = Status.infeasible, None, unreachable
+    else:
+        iterate = _iterate_robust if options.method == "robust" else _iterate_ecsa
+        status, secondary, detail = iterate(run, task)
     lam, err, y, k_best = run.met or run.closest or (problem.lambda0, np.nan, np.full(3, np.nan), 0)
     if status is not Status.converged:
         detail = f"{detail} Stored: iteration {k_best}, the smallest |0e| = {err:.3g} reached.".strip()
     traj = run.simulate(k_best, lam, n_output=n_output) if n_output else None
+    if not np.isfinite(err) and traj is not None and traj.success:  # nothing iterated (infeasible)
+        y = output(traj.x_final, problem.model.pack())
+        err = float(np.linalg.norm(y - problem.target))
     if traj is not None and not traj.success:
         status, detail = Status.integrator_failure, f"{detail} The returned plan's trajectory: {traj.message}"
     wall = time.perf_counter() - start
@@ -279,6 +310,110 @@ def _iterate_ecsa(run: _Run, task: SecondaryTask | None) -> tuple[Status, Status
                 Status.diverged, f"Iteration {k}: |lambda| = {np.linalg.norm(lam):.3g}, from {lam_scale:.3g}."
             )
     return run.ending(Status.max_iterations, "")
+
+
+@dataclass
+class _Point:
+    """An evaluated iterate: lambda, its simulation, 0e, |0e|, 1K and 1J."""
+
+    lam: np.ndarray
+    sim: SimulationResult
+    e0: np.ndarray
+    err: float
+    value: float
+    j1: np.ndarray | None
+
+
+def _evaluate(run: _Run, k: int, lam: np.ndarray, task) -> _Point | SimulationResult:
+    """The iterate at ``lam``, or the failed simulation."""
+    sim = run.simulate(k, lam)
+    if not sim.success:
+        return sim
+    p = run.problem.model.pack()
+    y = output(sim.x_final, p)
+    e0 = y - np.asarray(run.problem.target, dtype=float)
+    value, j1 = (np.nan, None) if task is None else task.value_and_jacobian(sim, run.problem.basis, lam)
+    return _Point(lam, sim, e0, float(np.linalg.norm(e0)), float(value), j1)
+
+
+def _iterate_robust(run: _Run, task: SecondaryTask | None) -> tuple[Status, Status | None, str]:
+    """Levenberg-Marquardt on the endpoint map with an acceptance test (see PlannerOptions.method).
+
+    One record per simulation: its |0e|, the step and damping that produced its
+    lambda, and whether it was accepted.
+    """
+    problem, options = run.problem, run.options
+    c = output_matrix(problem.model.pack())
+    lam_scale = max(float(np.linalg.norm(problem.lambda0)), 1.0)
+    run.secondary_phase = options.stop_rule == "secondary" and task is not None
+    damping, prev_value, n_secondary, k = options.damping0, None, 0, 0
+    t_iter = time.perf_counter()
+    point = _evaluate(run, 0, problem.basis.check(problem.lambda0).copy(), task)
+    if not isinstance(point, _Point):
+        return run.ending(Status.integrator_failure, f"Iteration 0: {point.message}")
+    _record(run, 0, point.err, point.value, 0.0, np.nan, point.sim, t_iter)
+    while True:
+        y = point.e0 + problem.target
+        run.consider(point.lam, point.err, y, k)
+        if point.err < options.tol:
+            run.met = (point.lam.copy(), point.err, y, k)
+            stalled = prev_value is not None and prev_value - point.value < options.secondary_rtol * abs(
+                prev_value
+            )
+            if not run.secondary_phase or stalled:
+                return run.ending(Status.converged, "")
+            if n_secondary >= options.secondary_max_iter:
+                return run.ending(Status.max_iterations, f"{n_secondary} secondary iterations.")
+            n_secondary, prev_value = n_secondary + 1, point.value
+        if k >= options.max_iter + (options.secondary_max_iter if run.met else 0):
+            return run.ending(Status.max_iterations, f"|0e| = {point.err:.3g} after {k} simulations.")
+        j0 = c @ point.sim.jacobian
+        g = j0 @ j0.T
+        scale = max(float(np.trace(g)) / g.shape[0], 1e-300)
+        with_task = task is not None
+        while True:  # trial steps from `point` until one is accepted
+            if run.over_budget():
+                return run.ending(Status.time_limit, f"{options.max_wall_s:g} s used by simulation {k}.")
+            if damping > options.damping_max or not np.all(np.isfinite(g)):
+                return run.ending(
+                    Status.infeasible,
+                    f"No step reduces |0e| = {point.err:.3g} (the damping passed planner.damping_max after "
+                    f"{k} simulations): the target is not reachable from here in this basis. Raise "
+                    "scenario.T or basis.order, move scenario.target, or try another lambda0.",
+                )
+            step = _damped_step(j0, g, damping * scale, point, task if with_task else None, options.decay[1])
+            k, t_iter = k + 1, time.perf_counter()
+            trial_lam = point.lam - step
+            grown = not np.linalg.norm(trial_lam) <= LAMBDA_GROWTH * lam_scale
+            trial = None if grown else _evaluate(run, k, trial_lam, task)
+            met = run.met is not None
+            ok = isinstance(trial, _Point) and (
+                trial.err <= point.err or (met and trial.err < 0.5 * options.tol)
+            )
+            if isinstance(trial, _Point):
+                _record(
+                    run, k, trial.err, trial.value, float(np.linalg.norm(step)), np.nan, trial.sim, t_iter
+                )
+                run.history[-1].accepted, run.history[-1].damping = ok, damping * scale
+            if ok:
+                damping, point = max(damping / options.damping_factor, 1e-12), trial
+                break
+            if with_task:
+                with_task = False  # drop the secondary part of the trial step first
+            else:
+                damping *= options.damping_factor
+
+
+def _damped_step(j0, g, mu, point: _Point, task, gamma1) -> np.ndarray:
+    """0J^T (0G + mu I)^-1 0e, plus gamma1 (I - 0J^T (0G + mu I)^-1 0J) 1J# 1K with a task."""
+    g_mu = g + mu * np.eye(g.shape[0])
+    step = j0.T @ np.linalg.solve(g_mu, point.e0)
+    if task is not None and gamma1 > 0 and point.j1 is not None:
+        norm2 = float(point.j1 @ point.j1)
+        if norm2 > 0:
+            j1_pinv = point.j1 / norm2
+            step = step + gamma1 * point.value * (j1_pinv - j0.T @ np.linalg.solve(g_mu, j0 @ j1_pinv))
+    return step
 
 
 def _step(j0, e0, j1, value, decay):

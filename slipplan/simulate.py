@@ -1,21 +1,19 @@
 """Simulation of the switched system with its variational equation (Eqs. 9, 11, 45).
 
-Three integrators, each with a compiled right-hand side and a banded, compiled Jacobian:
-
-* ``LSODA`` (ODEPACK, :func:`scipy.integrate.odeint`) for the planner's
-  simulations of the augmented system on [0, T] (the fastest path);
-* ``BDF`` (VODE's variable-coefficient BDF, :class:`scipy.integrate.ode`) for
-  the dense output and the local re-integrations that locate switches.  LSODA
-  starts every integration in its non-stiff Adams mode; restarted inside the
-  stiff start-up transient (an output at t = 1e-9 s) it can stall there for its
-  whole step budget, which a pure BDF method cannot;
-* ``Radau`` (:func:`scipy.integrate.solve_ivp`) as the fallback, logged by the planner.
+The integrator is LSODA (ODEPACK, through :func:`scipy.integrate.odeint`) with a
+compiled right-hand side and a banded, compiled Jacobian; Radau
+(:func:`scipy.integrate.solve_ivp`) is the fallback, which the planner logs.
+Two LSODA settings keep it out of its non-stiff Adams mode inside the stiff
+start-up transient, where it otherwise stalls for its whole step budget
+(issue 8): the sensitivities get their own absolute tolerance
+(``SENSITIVITY_ATOL_RATIO``), and the dense path starts with an explicit first
+step ``DENSE_FIRST_STEP`` instead of one sized by its first output time (1e-9 s).
 
 Every integration has a work budget (``max_steps``) and a wall-clock budget
-(``max_wall_s``).  Nothing here raises on an integration failure: the result's
-``status`` (a :class:`SimulationStatus`) and ``message`` say what happened.
-Invalid input (a NaN in lambda or x0, a wrong shape) raises
-:class:`~slipplan.validation.InvalidValue`.
+(``max_wall_s``; checked between the switch refinements and at every Radau
+call).  Nothing here raises on an integration failure: the result's ``status``
+(a :class:`SimulationStatus`) and ``message`` say what happened.  Invalid input
+(a NaN in lambda or x0, a wrong shape) raises :class:`~slipplan.validation.InvalidValue`.
 """
 
 from __future__ import annotations
@@ -26,7 +24,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import ode, odeint, solve_ivp
+from scipy.integrate import odeint, solve_ivp
 from scipy.optimize import brentq
 
 from slipplan.basis import FourierBasis
@@ -44,7 +42,8 @@ from slipplan.sensitivity import (
 from slipplan.validation import InvalidValue, check
 
 MODES = ("braking", "driving")
-METHODS = ("LSODA", "BDF", "Radau")
+METHODS = ("LSODA", "Radau")
+DENSE_FIRST_STEP = 1e-10  # s: LSODA's first step on the dense grid (its own guess stalled; see above)
 #: The sensitivity columns J and the slip task's gradient start at exactly 0; an absolute
 #: tolerance of atol on them kept LSODA in its Adams mode for 200,000 steps inside the
 #: start-up transient (issue 8's reproducer).  They are held to rtol and this multiple of atol.
@@ -165,7 +164,8 @@ def _atol_vector(n_sens: int, opts: IntegratorOptions) -> np.ndarray:
     return atol
 
 
-def _lsoda(system: _System, z0: np.ndarray, t_out: np.ndarray) -> _Attempt:
+def _lsoda(system: _System, z0: np.ndarray, t_out: np.ndarray, first_step: float = 0.0) -> _Attempt:
+    """LSODA from ``z0`` at t_out[0] to every later t_out (first_step 0: LSODA's own guess)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the outcome is read from infodict below
         z, info = odeint(
@@ -179,6 +179,7 @@ def _lsoda(system: _System, z0: np.ndarray, t_out: np.ndarray) -> _Attempt:
             rtol=system.opts.rtol,
             atol=system.atol,
             mxstep=system.opts.max_steps,
+            h0=first_step,
             full_output=True,
             tfirst=True,
         )
@@ -192,38 +193,6 @@ def _lsoda(system: _System, z0: np.ndarray, t_out: np.ndarray) -> _Attempt:
         status = SimulationStatus.failed
         message = message if message != "Integration successful." else "the state became non-finite"
     return _Attempt(t_out, z, [], status, f"LSODA: {message}", stats)
-
-
-def _bdf(system: _System, z0: np.ndarray, t_out: np.ndarray) -> _Attempt:
-    """VODE's BDF from ``z0`` at t_out[0] to every later t_out; the deadline is checked at each."""
-    solver = ode(augmented_rhs, augmented_jacobian_banded)
-    solver.set_integrator(
-        "vode",
-        method="bdf",
-        rtol=system.opts.rtol,
-        atol=system.atol,
-        lband=BAND,
-        uband=BAND,
-        nsteps=system.opts.max_steps,
-    )
-    solver.set_initial_value(z0, t_out[0]).set_f_params(*system.args).set_jac_params(*system.args)
-    z = np.empty((t_out.size, z0.size))
-    z[0] = z0
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for j in range(1, t_out.size):
-            z[j] = solver.integrate(t_out[j])
-            code = solver.get_return_code()
-            if code == -1:
-                return _Attempt(t_out[:j], z[:j], [], SimulationStatus.work_limit, "BDF: excess work")
-            if code < 0 or not np.all(np.isfinite(z[j])):
-                return _Attempt(t_out[:j], z[:j], [], SimulationStatus.failed, f"BDF: VODE code {code}")
-            if time.perf_counter() > system.deadline:
-                return _Attempt(t_out[:j], z[:j], [], SimulationStatus.time_limit, "BDF: time budget")
-    iwork = solver._integrator.iwork  # VODE's counters: IWORK(11) steps, (12) f calls, (13) Jacobians
-    return _Attempt(
-        t_out, z, [], SimulationStatus.success, "BDF: Integration successful.", tuple(iwork[10:13])
-    )
 
 
 def _radau(system: _System, t_out: np.ndarray, dense: bool) -> _Attempt:
@@ -287,7 +256,7 @@ def simulate(
     n_output: int = 0,
     sensitivity: bool = True,
     options: IntegratorOptions = IntegratorOptions(),
-    method: str | None = None,
+    method: str = "LSODA",
     switch_location: str = "refine",
     deadline: float | None = None,
 ) -> SimulationResult:
@@ -299,9 +268,8 @@ def simulate(
         0 returns only t = 0 and T (what the planner needs).  Otherwise a uniform
         grid of ``n_output`` points (plus a geometric grid over the start-up
         transient) and every braking/driving switch time.
-    method : {"LSODA", "BDF", "Radau"} or None
-        The primary method; None: LSODA for n_output = 0, BDF otherwise.  On
-        failure ``options.fallback`` is tried.
+    method : {"LSODA", "Radau"}
+        The primary method; on failure ``options.fallback`` is tried.
     switch_location : {"refine", "events"}
         "refine": each change of mode between two samples is located by Brent's
         method on a local re-integration (a switch and its reversal inside one
@@ -315,8 +283,6 @@ def simulate(
     if x0.shape != (N_STATE,) or not np.all(np.isfinite(x0)):
         raise InvalidValue(f"x0: must be 10 finite numbers, got {x0.tolist()}")
     dense = n_output > 0
-    if method is None:
-        method = "BDF" if dense else "LSODA"
     if method not in METHODS or switch_location not in ("refine", "events"):
         raise InvalidValue(f"method: must be one of {METHODS}, got {method!r} / {switch_location!r}")
     n_sens = basis.n_params if sensitivity else 0
@@ -347,7 +313,7 @@ def simulate(
 def _integrate(method: str, system: _System, t_grid: np.ndarray, dense: bool) -> _Attempt:
     if method == "Radau":
         return _radau(system, t_grid, dense)
-    attempt = (_lsoda if method == "LSODA" else _bdf)(system, system.z0, t_grid)
+    attempt = _lsoda(system, system.z0, t_grid, DENSE_FIRST_STEP if dense else 0.0)
     if attempt.status is SimulationStatus.success and dense:
         return _refine_switches(system, attempt)
     return attempt
@@ -378,9 +344,11 @@ def _refine_switches(system: _System, attempt: _Attempt) -> _Attempt:
             def state_at(t, j=j, t0=t0, t1=t1):
                 if t <= t0 or t >= t1:
                     return z[j] if t <= t0 else z[j + 1]
-                local = _bdf(system, z[j], np.array([t0, t]))
+                local = _lsoda(system, z[j], np.array([t0, t]))
                 if local.status is not SimulationStatus.success:
                     raise _BudgetExceeded(local.status)
+                if time.perf_counter() > system.deadline:
+                    raise _BudgetExceeded(SimulationStatus.time_limit)
                 return local.z[-1]
 
             def g_at(t, wheel=wheel, state_at=state_at):

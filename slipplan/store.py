@@ -39,7 +39,9 @@ MODES = pd.CategoricalDtype(["braking", "driving"])
 TRAJECTORY_COLUMNS = (
     "run_id t x y theta phi1 phi2 dx dy dtheta dphi1 dphi2 u1 u2 s_L1 s_L2 s_S1 s_S2 mode1 mode2 v".split()
 )
-ITERATION_COLUMNS = "run_id k error_norm secondary_value step_norm cond_G n_steps wall_s".split()
+ITERATION_COLUMNS = (
+    "run_id k error_norm secondary_value step_norm cond_G n_steps wall_s accepted damping".split()
+)
 
 
 def git_commit() -> str:
@@ -123,11 +125,22 @@ def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_ra
 
 def iterations_frame(run_id: str, result: PlanResult) -> pd.DataFrame:
     rows = [
-        (run_id, it.k, it.error_norm, it.secondary_value, it.step_norm, it.cond_G, it.n_steps, it.wall_s)
+        (
+            run_id,
+            it.k,
+            it.error_norm,
+            it.secondary_value,
+            it.step_norm,
+            it.cond_G,
+            it.n_steps,
+            it.wall_s,
+            it.accepted,
+            it.damping,
+        )
         for it in result.log
     ]
     df = pd.DataFrame(rows, columns=ITERATION_COLUMNS)
-    return df.astype({"run_id": "string", "k": "int64", "n_steps": "int64"})
+    return df.astype({"run_id": "string", "k": "int64", "n_steps": "int64", "accepted": "bool"})
 
 
 def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
@@ -142,6 +155,7 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
         "surface": spec.surface,
         "scenario": spec.scenario,
         "objective": spec.objective,
+        "method": o.method,
         "stop_rule": o.stop_rule,
         "fourier_order": p.basis.order,
         "decay0": float(o.decay[0]),
@@ -174,6 +188,7 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
                 "surface",
                 "scenario",
                 "objective",
+                "method",
                 "stop_rule",
                 "status",
                 "secondary_status",

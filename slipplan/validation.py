@@ -81,6 +81,9 @@ LIMITS: dict[str, Interval] = {
     "planner.max_steps": Interval(1, 1e7, integer=True),
     "planner.max_simulation_s": Interval(0.0, 3600.0, lo_open=True),
     "planner.max_run_s": Interval(0.0, 1e6, lo_open=True),
+    "planner.damping0": Interval(1e-12, 1e3),  # robust: initial mu / (trace(0G) / 3)
+    "planner.damping_factor": Interval(1.5, 1e3),  # robust: mu grows by it on a rejected step
+    "planner.damping_max": Interval(1.0, 1e16),  # robust: beyond it no step reduces |0e|: infeasible
     "n_output": Interval(2, 1e5, integer=True),
 }
 LIMITS["objective.decay1"] = LIMITS["planner.decay1"]  # the objective's own gamma1 (planner.decay[1] null)

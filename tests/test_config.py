@@ -39,7 +39,7 @@ def test_paper_sweep_is_exactly_the_twelve_runs():
 
 def test_study_sweep_is_the_full_grid_and_its_runs_convert():
     runs = sweep_overrides("study")
-    assert len(runs) == 7 * 2 * 3 * 3 * 2
+    assert len(runs) == 7 * 2 * 3 * 3 * 2 * 2  # surfaces, scenarios, objectives, orders, decays, methods
     for overrides in (runs[0], runs[len(runs) // 2], runs[-1]):
         spec = to_run_spec(compose_run(overrides))
         assert spec.experiment == "" and spec.run_id.startswith("run-")

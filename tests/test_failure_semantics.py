@@ -70,7 +70,9 @@ def test_validation_accepts_exactly_the_documented_range_or_names_the_key(key, v
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    key=st.sampled_from(["scenario.target", "scenario.start_pose", "basis.lambda0_head", "model.energy_weight"]),
+    key=st.sampled_from(
+        ["scenario.target", "scenario.start_pose", "basis.lambda0_head", "model.energy_weight"]
+    ),
     values=st.lists(ODD_NUMBERS, min_size=0, max_size=5),
 )
 def test_vector_settings_are_checked_entry_by_entry(key, values):
@@ -262,9 +264,7 @@ def test_plan_ends_with_a_typed_status_and_stores_only_finite_numbers(
 def excess_work_lambda():
     """Issue 8's reproducer: iteration 14 of wet asphalt, order 4, energy, decay (0.5, 0.1)."""
     spec = to_run_spec(
-        compose_run(
-            ["surface=asphalt_wet", "basis.order=4", "objective=energy", "planner.decay=[0.5,0.1]"]
-        )
+        compose_run(["surface=asphalt_wet", "basis.order=4", "objective=energy", "planner.decay=[0.5,0.1]"])
     )
     options = PlannerOptions(decay=spec.options.decay, max_iter=14, secondary_max_iter=0)
     res = plan(spec.problem, options, n_output=0)

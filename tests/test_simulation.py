@@ -6,7 +6,7 @@ import pytest
 from slipplan.basis import FourierBasis
 from slipplan.model import SlipModel
 from slipplan.paper import PAPER_RUNS
-from slipplan.simulate import SimulationStatus, IntegratorOptions, simulate
+from slipplan.simulate import IntegratorOptions, SimulationStatus, simulate
 from slipplan.surfaces import SURFACES
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)

@@ -7,5 +7,5 @@
 #   tol          stop when |y(T) - y_d| < tol;   max_iter, stop_rule (first | secondary)
 #   secondary_rtol, secondary_max_iter           the secondary phase of stop_rule=secondary
 #   rtol, atol, max_steps, max_simulation_s      each simulation's tolerances and budgets
-#   fallback     Radau | BDF | LSODA | none      tried when a simulation fails
+#   fallback     Radau | LSODA | none             tried when a simulation fails
 #   max_run_s    the whole run's wall-clock budget

@@ -8,12 +8,14 @@ import pandas as pd
 from slipplan.figures.style import caption, new_figure, save
 from slipplan.surfaces import SURFACES
 
-PANELS = (
+PANELS = (  # one line per (objective, order), medians over converged runs
     ("energy_int", "1/2 int u^T u [N^2 m^2 s]", True),
     ("slip_int", "int |A w_dot|^2 [m^2/s]", True),
     ("motion_int", "int v^T v [m^2/s]", False),
     ("smooth_int", "int v_dot^T v_dot [m^2/s^3]", True),
-    ("iterations", "iterations", False),
+)
+METHOD_PANELS = (  # one line per planner.method
+    ("iterations", "iterations (median)", False),
     ("converged", "converged fraction", False),
 )
 
@@ -25,19 +27,24 @@ def study_figure(summary: pd.DataFrame, out_stem) -> list[str]:
     surfaces = [s for s in SURFACES if s in set(summary["surface"])]
     xs = np.arange(len(surfaces))
     df = summary.assign(converged=summary["converged"].astype(float))
-    for (objective, order), grp in df.groupby(["objective", "fourier_order"], sort=True):
-        conv = grp[grp["converged"] > 0]
-        for a, (col, label, log) in zip(ax, PANELS, strict=True):
-            src = grp if col in ("iterations", "converged") else conv
-            med = src.groupby("surface")[col].median().reindex(surfaces)
+    for (objective, order), grp in df[df["converged"] > 0].groupby(["objective", "fourier_order"], sort=True):
+        for a, (col, label, log) in zip(ax, PANELS, strict=False):
+            med = grp.groupby("surface")[col].median().reindex(surfaces)
             a.plot(xs, med.to_numpy(), marker="o", ms=3, label=f"{objective}, p={order}")
             a.set_ylabel(label)
-            if log:
-                a.set_yscale("log")
-    for a, (_, label, _) in zip(ax, PANELS, strict=True):
+            a.set_yscale("log" if log else "linear")
+    methods = df["method"] if "method" in df else pd.Series("ecsa", index=df.index)
+    for method, grp in df.groupby(methods, sort=True):
+        for a, (col, label, _) in zip(ax[len(PANELS) :], METHOD_PANELS, strict=True):
+            agg = grp.groupby("surface")[col]
+            values = (agg.mean() if col == "converged" else agg.median()).reindex(surfaces)
+            a.plot(xs, values.to_numpy(), marker="s", ms=4, label=f"method={method}")
+            a.set_ylabel(label)
+    for a, (_, label, _) in zip(ax, PANELS + METHOD_PANELS, strict=True):
         a.set_xticks(xs, surfaces, rotation=35, ha="right")
         a.set_title(label.split(" [")[0] + " by surface (Table 2)", loc="left")
     ax[0].legend(ncol=3, fontsize=6)
+    ax[len(PANELS)].legend(fontsize=7)
     n, n_conv = len(df), int(df["converged"].sum())
     caption(
         fig,
