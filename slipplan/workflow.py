@@ -64,7 +64,8 @@ def validate_jobs(overrides: list[str], multirun: bool) -> int:
         for job in jobs:
             to_run_spec(compose_run(job))
     except (HydraException, OmegaConfBaseException) as err:
-        raise ConfigError(f"{' '.join(job)}: {str(err).strip()}") from None
+        cause = f" ({str(err.__cause__).strip()})" if err.__cause__ else ""
+        raise ConfigError(f"{' '.join(job)}: {str(err).strip()}{cause}") from None
     except ConfigError as err:
         raise ConfigError(f"{err}" + (f" (in the job {' '.join(job)})" if multirun else "")) from None
     return len(jobs)
