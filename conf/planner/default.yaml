@@ -9,3 +9,7 @@
 #   rtol, atol, max_steps, max_simulation_s      each simulation's tolerances and budgets
 #   fallback     Radau | LSODA | none             tried when a simulation fails
 #   max_run_s    the whole run's wall-clock budget
+#   method       ecsa (Eqs. 46/47, the paper's fixed decay; the default) | robust (Levenberg-Marquardt:
+#                a step is accepted only if |0e| does not grow; see README "The planner")
+#   damping0, damping_factor, damping_max        robust's initial relative damping, its growth factor
+#                after a rejected step, and the damping past which the run ends `infeasible`
