@@ -7,12 +7,12 @@ import sys
 
 from slipplan.figures.paper import FIGURE_RUNS
 from slipplan.store import RUN_FILES  # what a complete run directory holds
-from slipplan.workflow import balanced_chunks, sweep_index
+from slipplan.workflow import balanced_chunks, override_value, sweep_index
 
 BIN = os.path.dirname(sys.executable)  # the environment snakemake runs in holds the slipplan commands
 SWEEP = config.get("sweep", "paper")  # conf/sweep/<SWEEP>.yaml; "ci" is a two-run test workflow
 PAPER = sweep_index(SWEEP)  # [{index, run_id, overrides, cost}]
-RUN_OF = {r["overrides"][-1].split("=", 1)[1]: r["run_id"] for r in PAPER}  # experiment -> run_id
+RUN_OF = {override_value(r["overrides"], "experiment"): r["run_id"] for r in PAPER}  # experiment -> run_id
 # Each job is a new process (~3 s of imports), so the twelve runs go in a few cost-balanced jobs.
 PAPER_JOBS = balanced_chunks(PAPER, int(config.get("paper_jobs", 3)))
 STUDY_CHUNKS = int(config.get("study_chunks", 24))

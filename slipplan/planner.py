@@ -176,6 +176,10 @@ class _Run:
     n_fallbacks: int = 0
     max_simulation_s: float = 0.0
     secondary_phase: bool = False  # the run goes on after the primary task is met (stop_rule=secondary)
+    p: np.ndarray = field(init=False)  # the model's packed parameters
+
+    def __post_init__(self) -> None:
+        self.p = self.problem.model.pack()
 
     def simulate(self, k: int, lam: np.ndarray, n_output: int = 0) -> SimulationResult:
         """An iteration's simulation (in the run's budget), or the returned plan's (n_output > 0)."""
@@ -240,7 +244,7 @@ def plan(
         detail = f"{detail} Stored: iteration {k_best}, the smallest |0e| = {err:.3g} reached.".strip()
     traj = run.simulate(k_best, lam, n_output=n_output) if n_output else None
     if not np.isfinite(err) and traj is not None and traj.success:  # nothing iterated (infeasible)
-        y = output(traj.x_final, problem.model.pack())
+        y = output(traj.x_final, run.p)
         err = float(np.linalg.norm(y - problem.target))
     if traj is not None and not traj.success:
         status, detail = Status.integrator_failure, f"{detail} The returned plan's trajectory: {traj.message}"
@@ -257,67 +261,13 @@ def plan(
     )  # fmt: skip
 
 
-def _iterate_ecsa(run: _Run, task: SecondaryTask | None) -> tuple[Status, Status | None, str]:
-    """Eqs. 46/47 with the fixed decay rates; returns how the run ended."""
-    problem, options = run.problem, run.options
-    p = problem.model.pack()
-    c = output_matrix(p)
-    lam = problem.basis.check(problem.lambda0).copy()
-    lam_scale = max(float(np.linalg.norm(lam)), 1.0)
-    target = np.asarray(problem.target, dtype=float)
-    e_first, prev_value, n_secondary = None, None, 0
-    run.secondary_phase = options.stop_rule == "secondary" and task is not None
-    for k in range(options.max_iter + options.secondary_max_iter + 1):
-        if run.over_budget():
-            return run.ending(Status.time_limit, f"{options.max_wall_s:g} s used by iteration {k}.")
-        t_iter = time.perf_counter()
-        sim = run.simulate(k, lam)
-        if not sim.success:
-            return run.ending(Status.integrator_failure, f"Iteration {k}: {sim.message}")
-        y = output(sim.x_final, p)
-        e0 = y - target
-        err = float(np.linalg.norm(e0))
-        e_first = err if e_first is None else e_first
-        value, j1 = (np.nan, None) if task is None else task.value_and_jacobian(sim, problem.basis, lam)
-        if not np.isfinite(err) or err > DIVERGENCE_FACTOR * max(e_first, 1.0):
-            _record(run, k, err, value, np.nan, np.nan, sim, t_iter)
-            return run.ending(Status.diverged, f"Iteration {k}: |0e| = {err:.3g} from {e_first:.3g}.")
-        run.consider(lam, err, y, k)
-        if err < options.tol:
-            run.met = (lam.copy(), err, y, k)
-            if not run.secondary_phase:
-                _record(run, k, err, value, 0.0, np.nan, sim, t_iter)
-                return run.ending(Status.converged, "")
-            if n_secondary >= options.secondary_max_iter:
-                _record(run, k, err, value, 0.0, np.nan, sim, t_iter)
-                return run.ending(Status.max_iterations, f"{n_secondary} secondary iterations.")
-            if prev_value is not None and (prev_value - value) < options.secondary_rtol * abs(prev_value):
-                _record(run, k, err, value, 0.0, np.nan, sim, t_iter)
-                return run.ending(Status.converged, "")
-            n_secondary += 1
-            prev_value = value
-        elif k >= options.max_iter:
-            _record(run, k, err, value, np.nan, np.nan, sim, t_iter)
-            return run.ending(Status.max_iterations, f"|0e| = {err:.3g} after {k} iterations.")
-        step, cond = _step(c @ sim.jacobian, e0, j1, value, options.decay)
-        if step is None:
-            _record(run, k, err, value, np.nan, cond, sim, t_iter)
-            return run.ending(Status.singular, f"Iteration {k}: cond(0G) = {cond:.3g}.")
-        _record(run, k, err, value, float(np.linalg.norm(step)), cond, sim, t_iter)
-        lam = lam - step
-        if not np.linalg.norm(lam) <= LAMBDA_GROWTH * lam_scale:
-            return run.ending(
-                Status.diverged, f"Iteration {k}: |lambda| = {np.linalg.norm(lam):.3g}, from {lam_scale:.3g}."
-            )
-    return run.ending(Status.max_iterations, "")
-
-
 @dataclass
 class _Point:
-    """An evaluated iterate: lambda, its simulation, 0e, |0e|, 1K and 1J."""
+    """An evaluated iterate: lambda, its simulation, y(T), 0e, |0e|, 1K and 1J."""
 
     lam: np.ndarray
     sim: SimulationResult
+    y: np.ndarray
     e0: np.ndarray
     err: float
     value: float
@@ -329,11 +279,66 @@ def _evaluate(run: _Run, k: int, lam: np.ndarray, task) -> _Point | SimulationRe
     sim = run.simulate(k, lam)
     if not sim.success:
         return sim
-    p = run.problem.model.pack()
-    y = output(sim.x_final, p)
-    e0 = y - np.asarray(run.problem.target, dtype=float)
+    y = output(sim.x_final, run.p)
+    e0 = y - run.problem.target
     value, j1 = (np.nan, None) if task is None else task.value_and_jacobian(sim, run.problem.basis, lam)
-    return _Point(lam, sim, e0, float(np.linalg.norm(e0)), float(value), j1)
+    return _Point(lam, sim, y, e0, float(np.linalg.norm(e0)), float(value), j1)
+
+
+def _secondary_ending(run: _Run, point: _Point, prev_value, n_secondary: int):
+    """How the run ends at an iterate with |0e| < tol, or None while the secondary phase goes on."""
+    options = run.options
+    if not run.secondary_phase:
+        return run.ending(Status.converged, "")
+    if n_secondary >= options.secondary_max_iter:
+        return run.ending(Status.max_iterations, f"{n_secondary} secondary iterations.")
+    if prev_value is not None and prev_value - point.value < options.secondary_rtol * abs(prev_value):
+        return run.ending(Status.converged, "")
+    return None
+
+
+def _iterate_ecsa(run: _Run, task: SecondaryTask | None) -> tuple[Status, Status | None, str]:
+    """Eqs. 46/47 with the fixed decay rates; returns how the run ended."""
+    problem, options = run.problem, run.options
+    c = output_matrix(run.p)
+    lam = problem.basis.check(problem.lambda0).copy()
+    lam_scale = max(float(np.linalg.norm(lam)), 1.0)
+    e_first, prev_value, n_secondary = None, None, 0
+    run.secondary_phase = options.stop_rule == "secondary" and task is not None
+    for k in range(options.max_iter + options.secondary_max_iter + 1):
+        if run.over_budget():
+            return run.ending(Status.time_limit, f"{options.max_wall_s:g} s used by iteration {k}.")
+        t_iter = time.perf_counter()
+        point = _evaluate(run, k, lam, task)
+        if not isinstance(point, _Point):
+            return run.ending(Status.integrator_failure, f"Iteration {k}: {point.message}")
+        err, value = point.err, point.value
+        e_first = err if e_first is None else e_first
+        if not np.isfinite(err) or err > DIVERGENCE_FACTOR * max(e_first, 1.0):
+            _record(run, k, err, value, np.nan, np.nan, point.sim, t_iter)
+            return run.ending(Status.diverged, f"Iteration {k}: |0e| = {err:.3g} from {e_first:.3g}.")
+        run.consider(lam, err, point.y, k)
+        if err < options.tol:
+            run.met = (lam.copy(), err, point.y, k)
+            ending = _secondary_ending(run, point, prev_value, n_secondary)
+            if ending is not None:
+                _record(run, k, err, value, 0.0, np.nan, point.sim, t_iter)
+                return ending
+            n_secondary, prev_value = n_secondary + 1, value
+        elif k >= options.max_iter:
+            _record(run, k, err, value, np.nan, np.nan, point.sim, t_iter)
+            return run.ending(Status.max_iterations, f"|0e| = {err:.3g} after {k} iterations.")
+        step, cond = _step(c @ point.sim.jacobian, point.e0, point.j1, value, options.decay)
+        if step is None:
+            _record(run, k, err, value, np.nan, cond, point.sim, t_iter)
+            return run.ending(Status.singular, f"Iteration {k}: cond(0G) = {cond:.3g}.")
+        _record(run, k, err, value, float(np.linalg.norm(step)), cond, point.sim, t_iter)
+        lam = lam - step
+        if not np.linalg.norm(lam) <= LAMBDA_GROWTH * lam_scale:
+            return run.ending(
+                Status.diverged, f"Iteration {k}: |lambda| = {np.linalg.norm(lam):.3g}, from {lam_scale:.3g}."
+            )
+    return run.ending(Status.max_iterations, "")
 
 
 def _iterate_robust(run: _Run, task: SecondaryTask | None) -> tuple[Status, Status | None, str]:
@@ -343,7 +348,7 @@ def _iterate_robust(run: _Run, task: SecondaryTask | None) -> tuple[Status, Stat
     lambda, and whether it was accepted.
     """
     problem, options = run.problem, run.options
-    c = output_matrix(problem.model.pack())
+    c = output_matrix(run.p)
     lam_scale = max(float(np.linalg.norm(problem.lambda0)), 1.0)
     run.secondary_phase = options.stop_rule == "secondary" and task is not None
     damping, prev_value, n_secondary, k = options.damping0, None, 0, 0
@@ -353,17 +358,12 @@ def _iterate_robust(run: _Run, task: SecondaryTask | None) -> tuple[Status, Stat
         return run.ending(Status.integrator_failure, f"Iteration 0: {point.message}")
     _record(run, 0, point.err, point.value, 0.0, np.nan, point.sim, t_iter)
     while True:
-        y = point.e0 + problem.target
-        run.consider(point.lam, point.err, y, k)
+        run.consider(point.lam, point.err, point.y, k)
         if point.err < options.tol:
-            run.met = (point.lam.copy(), point.err, y, k)
-            stalled = prev_value is not None and prev_value - point.value < options.secondary_rtol * abs(
-                prev_value
-            )
-            if not run.secondary_phase or stalled:
-                return run.ending(Status.converged, "")
-            if n_secondary >= options.secondary_max_iter:
-                return run.ending(Status.max_iterations, f"{n_secondary} secondary iterations.")
+            run.met = (point.lam.copy(), point.err, point.y, k)
+            ending = _secondary_ending(run, point, prev_value, n_secondary)
+            if ending is not None:
+                return ending
             n_secondary, prev_value = n_secondary + 1, point.value
         if k >= options.max_iter + (options.secondary_max_iter if run.met else 0):
             return run.ending(Status.max_iterations, f"|0e| = {point.err:.3g} after {k} simulations.")

@@ -7,6 +7,7 @@ carries ``slipplan`` provenance JSON in its schema metadata.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import importlib.metadata as md
 import json
@@ -124,22 +125,9 @@ def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_ra
 
 
 def iterations_frame(run_id: str, result: PlanResult) -> pd.DataFrame:
-    rows = [
-        (
-            run_id,
-            it.k,
-            it.error_norm,
-            it.secondary_value,
-            it.step_norm,
-            it.cond_G,
-            it.n_steps,
-            it.wall_s,
-            it.accepted,
-            it.damping,
-        )
-        for it in result.log
-    ]
-    df = pd.DataFrame(rows, columns=ITERATION_COLUMNS)
+    """One row per simulation of the run (:class:`~slipplan.planner.Iteration`)."""
+    df = pd.DataFrame([dataclasses.asdict(it) for it in result.log], columns=ITERATION_COLUMNS[1:])
+    df.insert(0, "run_id", run_id)
     return df.astype({"run_id": "string", "k": "int64", "n_steps": "int64", "accepted": "bool"})
 
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import heapq
-import itertools
 import json
 from pathlib import Path
 
@@ -81,11 +80,12 @@ def release_hydra() -> None:
 @functools.cache
 def sweep_overrides(name: str) -> list[list[str]]:
     """One override list per run of conf/sweep/<name>.yaml, in Hydra's BasicSweeper order."""
-    cfg = compose_run([f"+sweep={name}"], return_hydra_config=True)
-    params = cfg.hydra.sweeper.params or {}
-    parsed = OverridesParser.create().parse_overrides([f"{k}={v}" for k, v in params.items()])
-    axes = [[f"{o.get_key_element()}={v}" for v in o.sweep_string_iterator()] for o in parsed]
-    return [[f"+sweep={name}", *combo] for combo in itertools.product(*axes)]
+    return job_overrides([f"+sweep={name}"], multirun=True)
+
+
+def override_value(overrides: list[str], key: str) -> str | None:
+    """The value that ``overrides`` give ``key`` (None if none does)."""
+    return next((o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == key), None)
 
 
 def cost_hint(cfg) -> float:
@@ -97,7 +97,8 @@ def cost_hint(cfg) -> float:
 
 def _conf_hash() -> str:
     h = hashlib.sha256()
-    for path in sorted(CONF_DIR.rglob("*.yaml")) + [Path(__file__).with_name("config.py")]:
+    code = [Path(__file__).with_name(f) for f in ("config.py", "workflow.py")]  # what expands a sweep
+    for path in sorted(CONF_DIR.rglob("*.yaml")) + code:
         h.update(str(path.relative_to(CONF_DIR.parent)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]

@@ -9,7 +9,7 @@ from omegaconf.errors import ValidationError
 
 from slipplan.config import ConfigError, run_id, to_run_spec
 from slipplan.paper import PAPER_RUNS
-from slipplan.workflow import CONF_DIR, compose_run, sweep_overrides
+from slipplan.workflow import CONF_DIR, compose_run, override_value, sweep_overrides
 
 EXPERIMENTS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
 
@@ -34,7 +34,7 @@ def test_every_experiment_composes_into_the_papers_run(name):
 
 def test_paper_sweep_is_exactly_the_twelve_runs():
     runs = sweep_overrides("paper")
-    assert sorted(r[-1].split("=")[1] for r in runs) == sorted(PAPER_RUNS)
+    assert sorted(override_value(r, "experiment") for r in runs) == sorted(PAPER_RUNS)
 
 
 def test_study_sweep_is_the_full_grid_and_its_runs_convert():

@@ -132,7 +132,7 @@ def test_each_bad_command_line_of_issue_8_is_a_named_config_error(line):
     with pytest.raises(ConfigError) as err:
         validate_jobs(overrides, multirun=False)
     key = overrides[-1].split("=")[0].lstrip("+")
-    assert key.split(".")[-1] in str(err.value) or "experiment" in str(err.value), str(err.value)
+    assert key.split(".")[-1] in str(err.value), str(err.value)
 
 
 @pytest.mark.parametrize(
@@ -291,6 +291,32 @@ def test_dense_simulations_near_lambda0_never_raise_in_switch_location():
             assert res.success, res.message
             n_switches += len(res.switches)
     assert n_switches > 0
+
+
+def test_the_radau_fallback_ends_at_its_time_budget():
+    res = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, method="Radau",
+                   options=IntegratorOptions(max_wall_s=0.01, fallback=None))  # fmt: skip
+    assert res.status is SimulationStatus.time_limit and "max_simulation_s" in res.message
+    assert res.wall_s < 1.0
+
+
+#: The returned plan of a study run (asphalt_dry, task_park, order 4, energy) whose dense
+#: trajectory stalled LSODA for 200,000 steps when its first step was sized by t = 1e-9 s.
+DENSE_STALL_LAMBDA = [
+    0.2736598622897034, -0.10576418289861797, -0.046209494689571626, -0.05255020498734957,
+    -0.007596561249635372, -0.03565527630197884, -0.0020285143112923117, -0.026863706193993787,
+    -0.0005299426307092668, 0.22719592669884012, -0.01803978186115205, 0.06519113823286754,
+    -0.018950848997818685, 0.00963511456648212, -0.011515261176628015, 0.004111998158396051,
+    -0.008028985095117075, 0.0025829479428931606,
+]  # fmt: skip
+
+
+def test_the_dense_trajectory_that_stalled_lsoda_integrates_without_fallback():
+    spec = to_run_spec(compose_run(["scenario=task_park", "basis.order=4", "objective=energy"]))
+    p = spec.problem
+    res = simulate(p.model, p.basis, np.array(DENSE_STALL_LAMBDA), p.x0, n_output=401, sensitivity=False,
+                   options=IntegratorOptions(fallback=None))  # fmt: skip
+    assert res.success and res.method == "LSODA" and res.n_steps < 10_000
 
 
 def test_a_failed_run_stores_its_smallest_error_iterate_and_says_so():

@@ -1,7 +1,5 @@
 """planner.method=robust: Levenberg-Marquardt with an acceptance test, and reachability (issue 13)."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -9,7 +7,7 @@ from slipplan.config import ConfigError, to_run_spec
 from slipplan.paper import PAPER_RUNS, planning_problem
 from slipplan.planner import PlannerOptions, Status, plan
 from slipplan.reachability import max_acceleration, reach_in_time
-from slipplan.workflow import compose_run
+from slipplan.workflow import compose_run, validate_jobs
 
 
 def ice_spec(*overrides, method="robust"):
@@ -39,7 +37,6 @@ def test_no_accepted_robust_step_increases_the_primary_error(overrides):
     accepted = [it.error_norm for it in res.log if it.accepted]
     assert res.converged and len(accepted) >= 2
     assert all(b <= a for a, b in zip(accepted, accepted[1:], strict=False))
-    assert any(not it.accepted for it in res.log) or len(accepted) == len(res.log)
 
 
 def test_robust_with_a_secondary_task_meets_the_primary_and_lowers_the_secondary():
@@ -88,9 +85,8 @@ def test_paper_runs_reach_their_targets_so_the_bound_never_stops_them():
     ],
 )
 def test_every_robust_key_rejects_out_of_range_values_by_its_dotted_name(override, key):
-    with pytest.raises(Exception) as err:
-        to_run_spec(compose_run([override]))
-    assert isinstance(err.value, ConfigError) or "planner.method" in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        validate_jobs([override], multirun=False)
     assert key in str(err.value)
 
 
@@ -98,5 +94,18 @@ def test_ecsa_stays_the_default_so_the_paper_presets_do_not_move():
     for name in ("fig3", "table3_2b_slip"):
         spec = to_run_spec(compose_run([f"experiment={name}"]))
         assert spec.options.method == "ecsa"
-    problem, opts = planning_problem("table3_1b")
-    assert dataclasses.replace(opts).method == PlannerOptions().method == "ecsa"
+    assert planning_problem("table3_1b")[1].method == PlannerOptions().method == "ecsa"
+
+
+def test_in_the_secondary_phase_a_robust_step_keeps_the_primary_error_below_half_the_tolerance():
+    spec = to_run_spec(
+        compose_run(["experiment=table3_1b_energy", "planner.method=robust", "planner.secondary_max_iter=15"])
+    )
+    res = plan(spec.problem, spec.options, n_output=0)
+    tol = spec.options.tol
+    accepted = [it.error_norm for it in res.log if it.accepted]
+    first_met = next(i for i, e in enumerate(accepted) if e < tol)
+    after = accepted[first_met:]
+    assert res.converged and len(after) > 2
+    assert all(b <= a or b < 0.5 * tol for a, b in zip(after, after[1:], strict=False))
+    assert res.log[-1].secondary_value < res.log[0].secondary_value
