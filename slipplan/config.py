@@ -111,6 +111,8 @@ class PlannerConf:
     damping0: float = _PLANNER.damping0
     damping_factor: float = _PLANNER.damping_factor
     damping_max: float = _PLANNER.damping_max
+    optimality_tol: float = _PLANNER.optimality_tol
+    optimizer_max_iter: int = _PLANNER.optimizer_max_iter
     rtol: float = _INTEGRATOR.rtol
     atol: float = _INTEGRATOR.atol
     max_steps: int = _INTEGRATOR.max_steps
@@ -206,6 +208,11 @@ def to_run_spec(cfg: DictConfig) -> RunSpec:
     require(not extra, extra[0] if extra else "", "no such setting (added with '+'?); nothing would read it")
     sc, b, pl, md = d["scenario"], d["basis"], d["planner"], d["model"]
     check("n_output", d["n_output"])
+    require(
+        pl["method"] != "optimal" or d["objective"]["name"] != "none",
+        "planner.method",
+        "'optimal' needs a secondary objective: objective=energy or objective=slip",
+    )
     require(isinstance(pl["decay"], list) and len(pl["decay"]) == 2, "planner.decay", "needs [g0, g1]")
     gamma0, gamma1 = pl["decay"]
     gamma1 = check("objective.decay1", d["objective"]["decay1"]) if gamma1 is None else gamma1
@@ -255,6 +262,8 @@ def to_run_spec(cfg: DictConfig) -> RunSpec:
         damping0=pl["damping0"],
         damping_factor=pl["damping_factor"],
         damping_max=pl["damping_max"],
+        optimality_tol=pl["optimality_tol"],
+        optimizer_max_iter=pl["optimizer_max_iter"],
         integrator=IntegratorOptions(
             rtol=pl["rtol"],
             atol=pl["atol"],

@@ -11,6 +11,7 @@ the smallest primary error it reached.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import logging
 import time
@@ -22,6 +23,7 @@ from slipplan.basis import FourierBasis
 from slipplan.dynamics import output, output_matrix
 from slipplan.model import SlipModel
 from slipplan.objectives import SecondaryTask
+from slipplan.optimal import EvaluationFailed, minimise_on_target
 from slipplan.reachability import out_of_reach
 from slipplan.simulate import IntegratorOptions, SimulationResult, simulate
 from slipplan.validation import InvalidValue, check, check_each, require
@@ -29,7 +31,7 @@ from slipplan.validation import InvalidValue, check, check_each, require
 log = logging.getLogger("slipplan.planner")
 
 STOP_RULES = ("first", "secondary")
-METHODS = ("ecsa", "robust")
+METHODS = ("ecsa", "robust", "optimal")
 DIVERGENCE_FACTOR = 1e3  # an error this many times the initial one counts as divergence
 LAMBDA_GROWTH = 1e3  # |lambda| this many times max(|lambda0|, 1) counts as divergence
 SINGULAR_COND = 1e12  # condition number of the mobility matrix 0G treated as singular
@@ -47,6 +49,10 @@ class Status(enum.Enum):
     diverged = "The error or lambda grew without bound; lower planner.decay (gamma0)."
     time_limit = "The run used its time budget planner.max_run_s before it ended; raise it."
     infeasible = "The target is out of reach: no plan in this basis gets there."
+    not_optimal = (
+        "The target is met, but the optimizer's first-order optimality measure stayed above its "
+        "tolerance; raise planner.optimizer_max_iter or planner.optimality_tol."
+    )
 
 
 @dataclass(frozen=True)
@@ -65,7 +71,12 @@ class PlannerOptions:
         step and grows by it after a rejected one; past ``damping_max`` the run
         ends ``infeasible``.  The secondary task's step goes through the damped
         null-space projector I - 0J^T (0G + mu I)^-1 0J and is dropped from a
-        rejected trial first.
+        rejected trial first.  "optimal" minimises the secondary objective subject
+        to y(T) = y_d (:mod:`slipplan.optimal`), warm-started from this config's
+        ECSA plan under stop_rule "first" (robust's if ECSA fails); it converges
+        when a re-simulation meets ``tol`` and the optimizer's optimality measure
+        is at most ``optimality_tol`` times the objective's gradient (inf-norm)
+        at the warm start, within ``optimizer_max_iter`` iterations.
     """
 
     decay: tuple[float, float] = (0.5, 0.0)
@@ -79,6 +90,8 @@ class PlannerOptions:
     damping0: float = 1e-3
     damping_factor: float = 10.0
     damping_max: float = 1e8
+    optimality_tol: float = 1e-4
+    optimizer_max_iter: int = 500
     integrator: IntegratorOptions = IntegratorOptions()
 
     def __post_init__(self) -> None:
@@ -92,7 +105,7 @@ class PlannerOptions:
         check("planner.max_run_s", self.max_wall_s)
         if self.method not in METHODS:
             raise InvalidValue(f"planner.method: must be one of {METHODS}, got {self.method!r}")
-        for key in ("damping0", "damping_factor", "damping_max"):
+        for key in ("damping0", "damping_factor", "damping_max", "optimality_tol", "optimizer_max_iter"):
             check(f"planner.{key}", getattr(self, key))
 
 
@@ -128,6 +141,7 @@ class Iteration:
     wall_s: float
     accepted: bool = True  # robust: False for a trial step that was rejected
     damping: float = np.nan  # robust: the mu of the step taken from this iterate
+    optimality: float = np.nan  # optimal: the optimizer's first-order optimality measure
 
 
 @dataclass
@@ -144,6 +158,8 @@ class PlanResult:
     detail: str = ""  # what happened, in words: the iteration, the integrator's message, ...
     n_fallbacks: int = 0  # simulations that needed the fallback integrator
     max_simulation_s: float = 0.0
+    warm_start: str = ""  # optimal: where the optimizer started
+    optimality: float = np.nan  # optimal: the optimizer's measure at the returned plan
 
     @property
     def converged(self) -> bool:
@@ -176,6 +192,8 @@ class _Run:
     n_fallbacks: int = 0
     max_simulation_s: float = 0.0
     secondary_phase: bool = False  # the run goes on after the primary task is met (stop_rule=secondary)
+    warm_start: str = ""
+    optimality: float = np.nan
     p: np.ndarray = field(init=False)  # the model's packed parameters
 
     def __post_init__(self) -> None:
@@ -231,14 +249,16 @@ def plan(
     start = time.perf_counter()
     run = _Run(problem, options, start + options.max_wall_s)
     task = problem.task if options.decay[1] > 0 else None
-    if problem.task is not None and task is None:
+    if options.method == "optimal" and problem.task is None:
+        raise InvalidValue("planner.method: 'optimal' needs a secondary objective (energy or slip)")
+    if problem.task is not None and task is None and options.method != "optimal":
         log.warning("secondary task %r is ignored: its decay rate gamma1 is 0", problem.task.name)
     unreachable = out_of_reach(problem.model, problem.x0, problem.target, problem.basis.horizon)
     if unreachable:
         status, secondary, detail = Status.infeasible, None, unreachable
     else:
-        iterate = _iterate_robust if options.method == "robust" else _iterate_ecsa
-        status, secondary, detail = iterate(run, task)
+        iterate = {"ecsa": _iterate_ecsa, "robust": _iterate_robust, "optimal": _iterate_optimal}
+        status, secondary, detail = iterate[options.method](run, task)
     lam, err, y, k_best = run.met or run.closest or (problem.lambda0, np.nan, np.full(3, np.nan), 0)
     if status is not Status.converged:
         detail = f"{detail} Stored: iteration {k_best}, the smallest |0e| = {err:.3g} reached.".strip()
@@ -258,6 +278,8 @@ def plan(
         detail=detail,
         n_fallbacks=run.n_fallbacks,
         max_simulation_s=run.max_simulation_s,
+        warm_start=run.warm_start,
+        optimality=run.optimality,
     )  # fmt: skip
 
 
@@ -402,6 +424,96 @@ def _iterate_robust(run: _Run, task: SecondaryTask | None) -> tuple[Status, Stat
                 with_task = False  # drop the secondary part of the trial step first
             else:
                 damping *= options.damping_factor
+
+
+def _iterate_optimal(run: _Run, task: SecondaryTask | None) -> tuple[Status, Status | None, str]:
+    """The optimum of the secondary objective on the target (see PlannerOptions.method)."""
+    problem, options = run.problem, run.options
+    warm, source = _warm_start(run, task)
+    if warm.met is None:
+        run.closest = warm.closest
+        return (
+            Status.max_iterations,
+            None,
+            f"The warm start ({source}) did not converge; nothing to optimize.",
+        )
+    lam_w = warm.met[0]
+    start = _evaluate(run, len(run.history), lam_w, problem.task)
+    if not isinstance(start, _Point):
+        return Status.integrator_failure, None, f"The warm start's plan: {start.message}"
+    run.warm_start = f"{source} (stop_rule=first), {len(warm.history)} iterations, 1K = {start.value:.6g}"
+    c = output_matrix(run.p)
+    points: dict[bytes, _Point] = {lam_w.tobytes(): start}
+
+    def point(lam):
+        if lam.tobytes() not in points:
+            pt = _evaluate(run, len(run.history), lam.copy(), problem.task)
+            if not isinstance(pt, _Point):
+                raise EvaluationFailed(pt.message)
+            points.clear()
+            points[lam.tobytes()] = pt
+        return points[lam.tobytes()]
+
+    found = minimise_on_target(
+        lambda lam: (point(lam).value, point(lam).j1),
+        lambda lam: (point(lam).e0, c @ point(lam).sim.jacobian),
+        lam_w,
+        gtol=options.optimality_tol * max(float(np.max(np.abs(start.j1))), 1e-300),
+        constraint_tol=0.1 * options.tol,
+        max_iter=options.optimizer_max_iter,
+        deadline=run.deadline,
+    )
+    previous = lam_w
+    for step in found.steps:
+        size = float(np.linalg.norm(step.lam - previous))
+        k = len(run.history)
+        run.history.append(
+            Iteration(k, step.violation, step.value, size, np.nan, 0, 0.0, optimality=step.optimality)
+        )
+        previous = step.lam
+    return _verify_optimum(run, found, start)
+
+
+def _warm_start(run: _Run, task) -> tuple[_Run, str]:
+    """This config's ECSA plan under stop_rule 'first', or robust's if ECSA does not converge."""
+    for method in ("ecsa", "robust"):
+        options = dataclasses.replace(run.options, method=method, stop_rule="first")
+        warm = _Run(run.problem, options, run.deadline)
+        (_iterate_ecsa if method == "ecsa" else _iterate_robust)(warm, task)
+        run.history += warm.history
+        run.n_fallbacks += warm.n_fallbacks
+        run.max_simulation_s = max(run.max_simulation_s, warm.max_simulation_s)
+        if warm.met is not None:
+            break
+    return warm, method
+
+
+def _verify_optimum(run: _Run, found, start: _Point) -> tuple[Status, Status | None, str]:
+    """Re-simulate the optimizer's plan; keep it if it meets the target and beats the warm start."""
+    tol, k = run.options.tol, len(run.history)
+    check = _evaluate(run, k, np.asarray(found.lam, dtype=float), run.problem.task)
+    run.consider(start.lam, start.err, start.y, k)
+    run.met = (start.lam.copy(), start.err, start.y, k)
+    what = f"Warm start: {run.warm_start}. Optimizer: {found.message.strip()}"
+    if not isinstance(check, _Point) or not check.err < tol or check.value > start.value:
+        miss = (
+            check.message
+            if not isinstance(check, _Point)
+            else f"|0e| = {check.err:.3g}, 1K = {check.value:.6g}"
+        )
+        return (
+            Status.max_iterations,
+            None,
+            f"{what} Its plan fails on re-simulation ({miss}); stored: the warm start.",
+        )
+    run.met = (check.lam.copy(), check.err, check.y, k)
+    run.optimality = found.optimality
+    measure = f"optimality {found.optimality:.3g} vs tolerance {found.gtol:.3g}"
+    if found.stopped == "time":
+        return Status.time_limit, None, f"{what} Stopped at planner.max_run_s; {measure}."
+    if not found.optimal:
+        return Status.not_optimal, None, f"{what} Target met on re-simulation, but {measure}."
+    return Status.converged, None, f"{what} Target met on re-simulation; {measure}."
 
 
 def _damped_step(j0, g, mu, point: _Point, task, gamma1) -> np.ndarray:

@@ -41,7 +41,7 @@ TRAJECTORY_COLUMNS = (
     "run_id t x y theta phi1 phi2 dx dy dtheta dphi1 dphi2 u1 u2 s_L1 s_L2 s_S1 s_S2 mode1 mode2 v".split()
 )
 ITERATION_COLUMNS = (
-    "run_id k error_norm secondary_value step_norm cond_G n_steps wall_s accepted damping".split()
+    "run_id k error_norm secondary_value step_norm cond_G n_steps wall_s accepted damping optimality".split()
 )
 
 
@@ -164,6 +164,8 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
         "n_switches": len(result.trajectory.switches),
         "n_fallbacks": result.n_fallbacks,
         "max_simulation_s": result.max_simulation_s,
+        "warm_start": result.warm_start,
+        "optimality": result.optimality,
         "wall_s": result.wall_s,
     }
     df = pd.DataFrame([row])
@@ -181,6 +183,7 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
                 "status",
                 "secondary_status",
                 "message",
+                "warm_start",
             )
         }
     )

@@ -84,6 +84,8 @@ LIMITS: dict[str, Interval] = {
     "planner.damping0": Interval(1e-12, 1e3),  # robust: initial mu / (trace(0G) / 3)
     "planner.damping_factor": Interval(1.5, 1e3),  # robust: mu grows by it on a rejected step
     "planner.damping_max": Interval(1.0, 1e16),  # robust: beyond it no step reduces |0e|: infeasible
+    "planner.optimality_tol": Interval(1e-12, 1.0),  # optimal: relative to the gradient at the warm start
+    "planner.optimizer_max_iter": Interval(1, 1e5, integer=True),  # optimal
     "n_output": Interval(2, 1e5, integer=True),
 }
 LIMITS["objective.decay1"] = LIMITS["planner.decay1"]  # the objective's own gamma1 (planner.decay[1] null)
