@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install reproduce test lint bench clean
+.PHONY: install reproduce test lint bench clean clean-cache
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,3 +31,8 @@ bench: $(STAMP)
 
 clean:
 	rm -rf results logs .snakemake paper_figures/*.png paper_figures/*.pdf
+
+# numba's on-disk cache keys a kernel by its own file only: after editing slip.py, dynamics.py or
+# basis.py, the kernels of other files that call them would load stale code. This removes it.
+clean-cache:
+	find slipplan -name '*.nbi' -delete -o -name '*.nbc' -delete

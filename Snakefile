@@ -15,6 +15,25 @@ PAPER = sweep_index(SWEEP)  # [{index, run_id, overrides, cost}]
 RUN_OF = {override_value(r["overrides"], "experiment"): r["run_id"] for r in PAPER}  # experiment -> run_id
 # Each job is a new process (~3 s of imports), so the twelve runs go in a few cost-balanced jobs.
 PAPER_JOBS = balanced_chunks(PAPER, int(config.get("paper_jobs", 3)))
+PAPER_IDS = {r["run_id"] for r in PAPER}
+
+
+def extra_runs(sweep):
+    """The runs of conf/sweep/<sweep>.yaml for this sweep's experiments, less the ones it has itself."""
+    runs = sweep_index(sweep)
+    return [r for r in runs if override_value(r["overrides"], "experiment") in RUN_OF and r["run_id"] not in PAPER_IDS]
+
+
+# Table 3's gap to the optimum (issue 9): the other stop rule (one slow job each) and the optimum.
+STOP_RULE_RUNS = extra_runs("stop_rules")
+OPTIMUM = extra_runs("optimum")
+OPTIMUM_OF = {override_value(r["overrides"], "experiment"): r["run_id"] for r in OPTIMUM}
+RUN_JOBS = (
+    [("paper", SWEEP, job) for job in PAPER_JOBS]
+    + [("stop_rules", "stop_rules", [r]) for r in STOP_RULE_RUNS]
+    + [("optimum", "optimum", job) for job in balanced_chunks(OPTIMUM, 2)]
+)
+ALTERNATIVES = [f"results/runs/{r['run_id']}/summary.parquet" for r in STOP_RULE_RUNS + OPTIMUM]
 STUDY_CHUNKS = int(config.get("study_chunks", 24))
 FIGURE_CODE = sorted(str(p) for p in Path(workflow.basedir, "slipplan", "figures").glob("*.py"))
 # the figures whose runs this sweep has: all eight for the paper, fig10 for the `ci` sweep
@@ -27,13 +46,15 @@ wildcard_constraints:
 def figure_inputs(figure):
     shown, overlay = FIGURE_RUNS[figure]
     runs = [RUN_OF[shown]] + ([RUN_OF[overlay]] if overlay else [])
+    runs += [OPTIMUM_OF[shown]] if shown in OPTIMUM_OF else []
     return [f"results/runs/{r}/{f}" for r in runs for f in ("trajectory.parquet", "summary.parquet")]
 
 
 def figure_args(figure):
     shown, overlay = FIGURE_RUNS[figure]
     args = f"--run results/runs/{RUN_OF[shown]}"
-    return args + (f" --overlay results/runs/{RUN_OF[overlay]}" if overlay else "")
+    args += f" --overlay results/runs/{RUN_OF[overlay]}" if overlay else ""
+    return args + (f" --optimum results/runs/{OPTIMUM_OF[shown]}" if shown in OPTIMUM_OF else "")
 
 
 rule all:
@@ -41,22 +62,24 @@ rule all:
         "results/summary.parquet",
         expand("results/table3.{ext}", ext=["parquet", "csv", "md"]),
         expand("paper_figures/{figure}.{ext}", figure=FIGURES, ext=["png", "pdf"]),
+        "results/robustness.parquet",
+        "paper_figures/robustness.png",
 
 
-for number, job in enumerate(PAPER_JOBS):
+for number, (label, sweep, job) in enumerate(RUN_JOBS):
 
     rule:
         name:
-            f"paper_runs_{number}"
+            f"{label}_runs_{number}"
         output:
             [f"results/runs/{r['run_id']}/{f}" for r in job for f in RUN_FILES],
         log:
-            f"logs/runs/paper_runs_{number}.log",
+            f"logs/runs/{label}_runs_{number}.log",
         conda:
             "envs/slipplan.yaml"
         params:
             bin=BIN,
-            sweep=SWEEP,
+            sweep=sweep,
             indices=",".join(str(r["index"]) for r in job),
             expect=",".join(r["run_id"] for r in job),
         shell:
@@ -81,7 +104,8 @@ rule summary:
 
 rule table3:
     input:
-        "results/summary.parquet",
+        summary="results/summary.parquet",
+        alternatives=ALTERNATIVES,
     output:
         parquet="results/table3.parquet",
         csv="results/table3.csv",
@@ -93,7 +117,8 @@ rule table3:
     params:
         bin=BIN,
     shell:
-        "{params.bin}/slipplan-aggregate table3 --summary {input} --out-prefix results/table3 > {log} 2>&1"
+        "{params.bin}/slipplan-aggregate table3 --summary {input.summary} --alternatives {input.alternatives} "
+        "--out-prefix results/table3 > {log} 2>&1"
 
 
 for figure in FIGURES:  # one rule per figure, each reading only Parquet files (and the figure code)
@@ -118,6 +143,39 @@ for figure in FIGURES:  # one rule per figure, each reading only Parquet files (
         shell:
             "{params.bin}/slipplan-figure {params.figure} {params.runs} --out paper_figures/{params.figure} "
             "> {log} 2>&1"
+
+
+rule robustness:
+    input:
+        [f"results/runs/{r['run_id']}/{f}" for r in PAPER for f in ("summary.parquet", "config.yaml")],
+    output:
+        "results/robustness.parquet",
+    log:
+        "logs/robustness.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+        runs=" ".join(f"results/runs/{r['run_id']}" for r in PAPER),
+    shell:
+        "{params.bin}/slipplan-aggregate robustness --out {output} {params.runs} > {log} 2>&1"
+
+
+rule robustness_figure:
+    input:
+        table="results/robustness.parquet",
+        code=FIGURE_CODE,
+    output:
+        png=report("paper_figures/robustness.png", category="Robustness"),
+        pdf="paper_figures/robustness.pdf",
+    log:
+        "logs/figures/robustness.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+    shell:
+        "{params.bin}/slipplan-figure robustness --table {input.table} --out paper_figures/robustness > {log} 2>&1"
 
 
 rule study:

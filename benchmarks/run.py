@@ -68,6 +68,8 @@ def main() -> None:
         compose_run(["surface=ice", "scenario=task_park", "basis=fourier3", "planner.method=robust"])
     )
     results["planning_ice_robust_s"] = median_time(lambda: plan(ice.problem, ice.options), repeats=5)
+    optimal = to_run_spec(compose_run(["experiment=table3_1a_energy", "planner.method=optimal"]))
+    results["planning_optimal_1a_s"] = median_time(lambda: plan(optimal.problem, optimal.options), repeats=3)
     problems = [paper_problem(n) for n in PAPER_RUNS]
     results["paper_runs_total_s"] = median_time(lambda: [plan(p, o) for p, o in problems], repeats=3)
     results["cold_process_cached_s"] = statistics.median(cold_process_s(None) for _ in range(3))

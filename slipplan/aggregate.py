@@ -2,6 +2,7 @@
 
 slipplan-aggregate summary --out results/summary.parquet results/runs/*/summary.parquet
 slipplan-aggregate table3 --summary results/summary.parquet --out-prefix results/table3
+slipplan-aggregate robustness --out results/robustness.parquet results/runs/<run_id> ...
 """
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from slipplan.atomic import write_atomic
@@ -27,6 +29,25 @@ def inputs_provenance(inputs: list[str]) -> dict:
     return meta
 
 
+def robustness_table(run_dirs: list[str]) -> pd.DataFrame:
+    """One row per stored plan x executed surface or perturbation (slipplan.robustness)."""
+    from omegaconf import OmegaConf
+
+    from slipplan.config import to_run_spec
+    from slipplan.robustness import robustness_rows
+
+    rows = []
+    for run_dir in map(Path, run_dirs):
+        spec = to_run_spec(OmegaConf.load(run_dir / "config.yaml"))
+        summary = pd.read_parquet(run_dir / "summary.parquet").iloc[0]
+        plan = {"plan_run_id": summary["run_id"], "plan_experiment": summary["experiment"],
+                "plan_surface": summary["surface"], "plan_final_error": summary["final_error"]}  # fmt: skip
+        lam = np.asarray(summary["lambda"], dtype=float)
+        rows += [{**plan, **row} for row in robustness_rows(spec.problem, lam)]
+    strings = ["plan_run_id", "plan_experiment", "plan_surface", "executed_surface", "perturbation", "status"]
+    return pd.DataFrame(rows).astype(dict.fromkeys(strings, "string"))
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(prog="slipplan-aggregate", description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -36,14 +57,26 @@ def main(argv: list[str] | None = None) -> None:
     t = sub.add_parser("table3", help="our Table 3 rows beside the paper's")
     t.add_argument("--summary", required=True)
     t.add_argument("--out-prefix", required=True)
+    t.add_argument(
+        "--alternatives", nargs="*", default=[], help="summaries of the stop_rules and optimum sweeps"
+    )
+    r = sub.add_parser("robustness", help="each stored plan run open loop on every surface and perturbation")
+    r.add_argument("--out", required=True)
+    r.add_argument("runs", nargs="+", help="run directories (config.yaml + summary.parquet)")
     args = ap.parse_args(argv)
-    if args.cmd == "summary":
+    if args.cmd == "robustness":
+        paths = [str(Path(d) / "summary.parquet") for d in args.runs]
+        write_parquet(robustness_table(args.runs), Path(args.out), inputs_provenance(paths))
+    elif args.cmd == "summary":
         df = combine(args.inputs).sort_values("run_id", kind="stable", ignore_index=True)
         write_parquet(df, Path(args.out), inputs_provenance(args.inputs))
     else:
-        table = comparison(pd.read_parquet(args.summary))
+        alternatives = combine(args.alternatives) if args.alternatives else None
+        table = comparison(pd.read_parquet(args.summary), alternatives)
         prefix = Path(args.out_prefix)
-        write_parquet(table, prefix.with_suffix(".parquet"), inputs_provenance([args.summary]))
+        write_parquet(
+            table, prefix.with_suffix(".parquet"), inputs_provenance([args.summary, *args.alternatives])
+        )
         write_atomic(prefix.with_suffix(".csv"), lambda tmp: table.to_csv(tmp, index=False))
         write_atomic(prefix.with_suffix(".md"), lambda tmp: Path(tmp).write_text(to_markdown(table)))
 

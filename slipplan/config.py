@@ -67,6 +67,7 @@ class SurfaceConf:
 @dataclass
 class ModelConf:
     wheel_load: float | None = _MODEL.wheel_load  # F_Z [N]; null: m g / 2
+    wheel_load_split: float = _MODEL.wheel_load_split  # share of the normal force on wheel 1
     lateral_attenuation: float = _MODEL.lateral_attenuation  # k_s
     c4: float = _MODEL.c4
     c5: float = _MODEL.c5
@@ -232,6 +233,7 @@ def to_run_spec(cfg: DictConfig) -> RunSpec:
         robot=robot,
         surface=surface,
         wheel_load=md["wheel_load"],
+        wheel_load_split=md["wheel_load_split"],
         lateral_attenuation=md["lateral_attenuation"],
         c4=md["c4"],
         c5=md["c5"],

@@ -86,7 +86,7 @@ def slip_forces_and_jacobian(x, p):
         sign = 1.0 if i == 0 else -1.0
         v_roll = x[8 + i]
         a_long = forward + sign * x[7] - v_roll
-        ff, fr, dff, dfr = wheel_force(a_long, lateral, v_roll, v_cog, p)
+        ff, fr, dff, dfr = wheel_force(a_long, lateral, v_roll, v_cog, p, i)
         g_long = (-lateral, c, s, sign, -1.0 if i == 0 else 0.0, -1.0 if i == 1 else 0.0)
         g_roll = (0.0, 0.0, 0.0, 0.0, 1.0 if i == 0 else 0.0, 1.0 if i == 1 else 0.0)
         g_cog = (0.0, vx, vy, 0.0, 0.0, 0.0)

@@ -37,8 +37,9 @@ FRICTION_TAILS = ("saturate", "zero", "literal")
     P_PEAK_FRICTION,
     P_GAMMA1,
     P_GAMMA2,
-) = range(18)
-N_PARAMS = 18
+    P_LOAD_SPLIT,
+) = range(19)
+N_PARAMS = 19
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,10 @@ class SlipModel:
     Attributes
     ----------
     wheel_load : float or None
-        F_Z [N] per wheel; None means m g / 2 (READING.md).
+        F_Z [N], the mean normal force of a wheel; None means m g / 2 (READING.md).
+    wheel_load_split : float
+        The share of the total normal force on wheel 1 (right): wheel 1 carries
+        2 F_Z split, wheel 2 carries 2 F_Z (1 - split); 0.5 is the symmetric robot.
     lateral_attenuation : float
         k_s of Eq. 3; the paper gives (0.9, 0.95), default 0.9.
     c4, c5 : float
@@ -68,6 +72,7 @@ class SlipModel:
     robot: Robot = PIONEER_2DX
     surface: Surface = field(default_factory=lambda: SURFACES["asphalt_dry"])
     wheel_load: float | None = None
+    wheel_load_split: float = 0.5
     lateral_attenuation: float = 0.9
     c4: float = 0.0
     c5: float = 0.0
@@ -84,17 +89,23 @@ class SlipModel:
             check(f"model.{name}", getattr(self, name))
         if self.wheel_load is not None:
             check("model.wheel_load", self.wheel_load)
+        check("model.wheel_load_split", self.wheel_load_split)
         check_each("model.energy_weight", self.energy_weight, size=2)
         require(
-            self.c5 * self.normal_force**2 < 1.0,
+            self.c5 * self.max_wheel_load**2 < 1.0,
             "model.c5",
-            f"c5 F_Z^2 must stay below 1 (Eq. 5), got {self.c5 * self.normal_force**2:g}",
+            f"c5 F_Z^2 must stay below 1 (Eq. 5), got {self.c5 * self.max_wheel_load**2:g}",
         )
 
     @property
     def normal_force(self) -> float:
         """F_Z [N] per wheel."""
         return self.robot.static_wheel_load if self.wheel_load is None else self.wheel_load
+
+    @property
+    def max_wheel_load(self) -> float:
+        """The larger wheel's normal force [N]."""
+        return 2.0 * self.normal_force * max(self.wheel_load_split, 1.0 - self.wheel_load_split)
 
     def pack(self) -> np.ndarray:
         """The flat float64 parameter array read by :mod:`slipplan.dynamics`."""
@@ -115,4 +126,5 @@ class SlipModel:
         p[P_PEAK_SLIP] = 1e300 if math.isinf(s_star) else s_star
         p[P_PEAK_FRICTION] = srf.peak_friction
         p[P_GAMMA1], p[P_GAMMA2] = self.energy_weight
+        p[P_LOAD_SPLIT] = self.wheel_load_split
         return p

@@ -36,6 +36,7 @@ from slipplan.model import (
     P_C5,
     P_EPS,
     P_LATERAL_ATTENUATION,
+    P_LOAD_SPLIT,
     P_PEAK_FRICTION,
     P_PEAK_SLIP,
     P_TAIL,
@@ -49,7 +50,14 @@ SERIES_SWITCH = 1e-4  # below c2*s, (1 - exp(-x))/x by its Taylor series (error 
 
 
 @njit(cache=True)
-def friction_over_slip(s, v_cog, p):
+def wheel_load(p, wheel):
+    """F_Z of wheel 0 (right) or 1 (left): 2 F_Z split, 2 F_Z (1 - split)."""
+    share = p[P_LOAD_SPLIT] if wheel == 0 else 1.0 - p[P_LOAD_SPLIT]
+    return 2.0 * p[P_WHEEL_LOAD] * share
+
+
+@njit(cache=True)
+def friction_over_slip(s, v_cog, p, wheel=0):
     """h = mu_Res(s)/s and its partials (dh/ds, dh/dv_CoG), Eqs. 4-5.
 
     h is smooth at s = 0, where it equals the curve's slope c1 c2 - c3.
@@ -82,7 +90,7 @@ def friction_over_slip(s, v_cog, p):
         h = h * e
     c5 = p[P_C5]
     if c5 != 0.0:  # Eq. 5: (1 - c5 F_Z^2)
-        load = 1.0 - c5 * p[P_WHEEL_LOAD] ** 2
+        load = 1.0 - c5 * wheel_load(p, wheel) ** 2
         h *= load
         dh *= load
         dh_dv *= load
@@ -111,7 +119,7 @@ def wheel_slip(a_long, a_lat, v_roll, p):
 
 
 @njit(cache=True)
-def wheel_force(a_long, a_lat, v_roll, v_cog, p):
+def wheel_force(a_long, a_lat, v_roll, v_cog, p, wheel=0):
     """Slip reaction force of one wheel in its (forward, right) frame (Eqs. 3, 6, 7).
 
     Returns (F_f, F_r, dF_f, dF_r) where dF_* are the partials with respect to
@@ -119,7 +127,7 @@ def wheel_force(a_long, a_lat, v_roll, v_cog, p):
     """
     eps = p[P_EPS]
     k = p[P_LATERAL_ATTENUATION]
-    load = p[P_WHEEL_LOAD]
+    load = wheel_load(p, wheel)
     e2 = eps * eps
     u_f = a_long + v_roll  # grad (1, 0, 1)
     u_r = a_lat  # grad (0, 1, 0)
@@ -151,7 +159,7 @@ def wheel_force(a_long, a_lat, v_roll, v_cog, p):
     sd = s / d
     s0, s1, s2 = n0 / d - sd * d0, n1 / d - sd * d1, -sd * d2
 
-    h, hs, hv = friction_over_slip(s, v_cog, p)
+    h, hs, hv = friction_over_slip(s, v_cog, p, wheel)
     h0, h1, h2, h3 = hs * s0, hs * s1, hs * s2, hv
 
     c = u_f * s_f + u_r * s_r

@@ -59,6 +59,7 @@ LIMITS: dict[str, Interval] = {
     "surface.c2": Interval(0.0, 1e3, lo_open=True),
     "surface.c3": Interval(0.0, 10.0),
     "model.wheel_load": Interval(0.0, 1e4, lo_open=True),  # N
+    "model.wheel_load_split": Interval(0.05, 0.95),  # share of the normal force on wheel 1
     "model.lateral_attenuation": Interval(0.0, 1.0, lo_open=True),  # k_s
     "model.c4": Interval(0.0, 1.0),  # s/m (the paper: 0.02-0.04)
     "model.c5": Interval(0.0, 1e-3),  # 1/N^2, and c5 F_Z^2 < 1

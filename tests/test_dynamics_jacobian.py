@@ -1,10 +1,14 @@
 """The exact state Jacobian against central finite differences."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from slipplan.basis import FourierBasis
 from slipplan.dynamics import state_derivative, state_jacobian
 from slipplan.model import SlipModel
+from slipplan.sensitivity import augmented_rhs
 from tests.conftest import random_states
 
 
@@ -87,3 +91,19 @@ def test_control_matrix_is_the_torque_part_of_the_dynamics(surface_model):
     for x in random_states(np.random.default_rng(9), 20, surface_model.robot.half_axle):
         diff = state_derivative(x, u, p) - state_derivative(x, np.zeros(2), p)
         np.testing.assert_allclose(diff, control_matrix(p) @ u, rtol=1e-12, atol=1e-12)
+
+
+def test_the_compiled_kernels_agree_with_each_other_on_an_asymmetric_model():
+    """augmented_rhs compiles dynamics and slip into itself; numba's cache keys it by sensitivity.py only.
+
+    A stale cache (a kernel file edited without `make clean-cache`) shows up here as a mismatch.
+    """
+    model = dataclasses.replace(SlipModel(), wheel_load_split=0.3, c4=0.03, lateral_attenuation=0.93)
+    p = model.pack()
+    x = np.array([0.1, -0.2, 0.1, 0.0, 0.0, 0.5, 0.1, 0.05, 0.7, 0.4])
+    lam = np.array([0.3, -0.1, 0.05, 0.2, 0.1, -0.05])  # order 1, two inputs
+    z = np.concatenate([x, np.zeros(4)])
+    basis = FourierBasis(1, 2.0)
+    u = basis.controls(np.array([0.3]), lam)[0]
+    rhs = augmented_rhs(0.3, z, p, lam, 1, basis.omega, 0)[:10]
+    np.testing.assert_allclose(rhs, state_derivative(x, u, p), rtol=1e-12, atol=1e-12)

@@ -11,13 +11,21 @@ import argparse
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(prog="slipplan-figure", description=__doc__)
-    ap.add_argument("figure", help="fig3 ... fig10, or study")
+    ap.add_argument("figure", help="fig3 ... fig10, study or robustness")
     ap.add_argument("--run", help="the run directory the figure shows")
     ap.add_argument("--overlay", help="a 0S run directory drawn dashed")
+    ap.add_argument("--optimum", help="the optimal plan's run directory, drawn dotted where it differs")
     ap.add_argument("--summary", help="study summary Parquet (for `study`)")
+    ap.add_argument("--table", help="results/robustness.parquet (for `robustness`)")
     ap.add_argument("--out", required=True, help="output stem; .png and .pdf are written")
     args = ap.parse_args(argv)
-    if args.figure == "study":
+    if args.figure == "robustness":
+        import pandas as pd
+
+        from slipplan.figures.robustness import robustness_figure
+
+        robustness_figure(pd.read_parquet(args.table), args.out)
+    elif args.figure == "study":
         import pandas as pd
 
         from slipplan.figures.study import study_figure
@@ -30,7 +38,7 @@ def main(argv: list[str] | None = None) -> None:
             ap.error(f"unknown figure {args.figure!r}; allowed: {', '.join(FIGURE_RUNS)}, study")
         if not args.run:
             ap.error("--run is required for a paper figure")
-        draw(args.figure, args.run, args.overlay, args.out)
+        draw(args.figure, args.run, args.overlay, args.out, args.optimum)
 
 
 if __name__ == "__main__":

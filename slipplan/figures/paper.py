@@ -7,7 +7,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from slipplan.figures.style import BASELINE_STYLE, WHEEL_COLORS, caption, new_figure, panel_label, save
+from slipplan.figures.style import (
+    BASELINE_STYLE,
+    OPTIMUM_STYLE,
+    WHEEL_COLORS,
+    caption,
+    new_figure,
+    panel_label,
+    save,
+)
 
 #: figure -> (the run it shows, the run overlaid for comparison or None)
 FIGURE_RUNS = {
@@ -29,6 +37,7 @@ SURFACE_NAMES = {
 START_UP = 0.01  # fraction of T left out when scaling the slip axes (the start-up from rest has |s_L| ~ 1)
 N_HEADINGS = 14  # orientation marks along the path
 MODE_MERGE = 0.05  # [m] mode changes closer than this along the path share a label
+VISIBLE = 0.01  # the optimal plan is drawn if its torques differ by more than this fraction of their range
 
 
 def load_run(run_dir: str | Path) -> tuple[pd.DataFrame, pd.Series]:
@@ -46,7 +55,23 @@ def _label(summary: pd.Series) -> str:
     )
 
 
-def _caption_text(figure: str, s: pd.Series, base: pd.Series | None) -> str:
+def _differs_visibly(tr: pd.DataFrame, other: pd.DataFrame) -> bool:
+    """True if the torques of ``other`` differ from those of ``tr`` by more than VISIBLE of their range."""
+    span = max(float(np.ptp(tr[["u1", "u2"]].to_numpy())), 1e-12)
+    t = tr["t"].to_numpy()
+    gap = max(float(np.max(np.abs(np.interp(t, other["t"], other[c]) - tr[c]))) for c in ("u1", "u2"))
+    return gap > VISIBLE * span
+
+
+def _optimum(run_dir, optimum_dir):
+    """(trajectory, summary, drawn) of the optimal plan, or Nones without one."""
+    if not optimum_dir:
+        return None, None, False
+    opt_tr, opt_s = load_run(optimum_dir)
+    return opt_tr, opt_s, _differs_visibly(load_run(run_dir)[0], opt_tr)
+
+
+def _caption_text(figure: str, s: pd.Series, base: pd.Series | None, opt=None, drawn=False) -> str:
     yd = ", ".join(f"{v:.3g}" for v in s["y_target"])
     text = (
         f"{figure.replace('fig', 'Fig. ')}: {SURFACE_NAMES.get(s['surface'], s['surface'])}, y_d = ({yd}), "
@@ -54,6 +79,8 @@ def _caption_text(figure: str, s: pd.Series, base: pd.Series | None) -> str:
     )
     if base is not None:
         text += f"; dashed: 0S run {base['run_id']}"
+    if opt is not None:
+        text += f"; {'dotted' if drawn else 'not drawn (within 1 % of this plan)'}: optimum {opt['run_id']}"
     return text + f". Slip axes leave out t < {START_UP:g} T (start-up from rest)."
 
 
@@ -126,33 +153,39 @@ TIME_PANELS = (
 )
 
 
-def _path_panel(ax, tr, s, base_tr, base_s, *, modes=False):
+def _path_panel(ax, tr, s, base_tr, base_s, *, modes=False, opt_tr=None):
     draw_path(ax, tr, modes=modes, label=_label(s))
     if base_tr is not None:
         draw_path(ax, base_tr, headings=False, style=BASELINE_STYLE, label=_label(base_s))
+    if opt_tr is not None:
+        draw_path(ax, opt_tr, headings=False, style=OPTIMUM_STYLE, label="optimum")
     ax.legend(loc="best")
     panel_label(ax, "a", "platform path X-Y")
 
 
-def _time_panels(axes, letters, tr, base_tr, suffix=""):
-    """Controls, s_L, s_S against t, the 0S run dashed; slip axes scaled past the start-up."""
-    frames = [tr] + ([base_tr] if base_tr is not None else [])
+def _time_panels(axes, letters, tr, base_tr, suffix="", opt_tr=None):
+    """Controls, s_L, s_S against t, the 0S run dashed, the optimum dotted; slip axes past the start-up."""
+    frames = [f for f in (tr, base_tr, opt_tr) if f is not None]
     for k, (a, (cols, unit, title)) in enumerate(zip(axes, TIME_PANELS, strict=True)):
         draw_pair(a, tr, cols, cols, unit, suffix=suffix)
         if base_tr is not None:
             draw_pair(a, base_tr, cols, cols, unit, style=BASELINE_STYLE, suffix=" (0S)")
+        if opt_tr is not None:
+            draw_pair(a, opt_tr, cols, cols, unit, style=OPTIMUM_STYLE, suffix=" (optimum)")
         if k > 0:
             _scale_to(a, frames, cols)
         a.legend(ncol=2)
         panel_label(a, letters[k], title)
 
 
-def six_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
+def six_panel(figure: str, run_dir, base_dir=None, out_stem=None, optimum_dir=None) -> list[str]:
     """Figs. 3-8: (a) path, (b) orientation, (c) controls, (d) s_L, (e) s_S, (f) velocities."""
     tr, s = load_run(run_dir)
     base_tr, base_s = load_run(base_dir) if base_dir else (None, None)
+    opt_tr, opt_s, drawn = _optimum(run_dir, optimum_dir)
+    shown_opt = opt_tr if drawn else None
     fig, ax = new_figure(3, 2)
-    _path_panel(ax[0], tr, s, base_tr, base_s, modes=figure == "fig6")
+    _path_panel(ax[0], tr, s, base_tr, base_s, modes=figure == "fig6", opt_tr=shown_opt)
     ax[1].plot(tr["t"], tr["theta"], color="k", label=_label(s))
     if base_dir:
         ax[1].plot(base_tr["t"], base_tr["theta"], color="k", label=_label(base_s), **BASELINE_STYLE)
@@ -160,7 +193,10 @@ def six_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
     ax[1].set_xlabel("t [s]")
     ax[1].set_ylabel("theta [rad]")
     panel_label(ax[1], "b", "orientation")
-    _time_panels(ax[2:5], "cde", tr, base_tr)
+    if shown_opt is not None:
+        ax[1].plot(opt_tr["t"], opt_tr["theta"], color="k", label="optimum", **OPTIMUM_STYLE)
+        ax[1].legend()
+    _time_panels(ax[2:5], "cde", tr, base_tr, opt_tr=shown_opt)
     for col, name, color in (
         ("dx", "dx/dt [m/s]", "tab:blue"),
         ("dy", "dy/dt [m/s]", "tab:red"),
@@ -171,22 +207,24 @@ def six_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
     ax[5].set_ylabel("velocity")
     ax[5].legend(ncol=3)
     panel_label(ax[5], "f", "platform velocities")
-    caption(fig, _caption_text(figure, s, base_s))
+    caption(fig, _caption_text(figure, s, base_s, opt_s, drawn))
     return save(fig, out_stem or figure)
 
 
-def four_panel(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
-    """Figs. 9-10: (a) path, (b) controls, (c) s_L, (d) s_S; the 0S run dashed."""
+def four_panel(figure: str, run_dir, base_dir=None, out_stem=None, optimum_dir=None) -> list[str]:
+    """Figs. 9-10: (a) path, (b) controls, (c) s_L, (d) s_S; the 0S run dashed, the optimum dotted."""
     tr, s = load_run(run_dir)
     base_tr, base_s = load_run(base_dir) if base_dir else (None, None)
+    opt_tr, opt_s, drawn = _optimum(run_dir, optimum_dir)
+    shown_opt = opt_tr if drawn else None
     fig, ax = new_figure(2, 2, height=7.0)
     fig.subplots_adjust(bottom=0.13)
-    _path_panel(ax[0], tr, s, base_tr, base_s)
-    _time_panels(ax[1:4], "bcd", tr, base_tr, suffix=f" ({_label(s)})")
-    caption(fig, _caption_text(figure, s, base_s))
+    _path_panel(ax[0], tr, s, base_tr, base_s, opt_tr=shown_opt)
+    _time_panels(ax[1:4], "bcd", tr, base_tr, suffix=f" ({_label(s)})", opt_tr=shown_opt)
+    caption(fig, _caption_text(figure, s, base_s, opt_s, drawn))
     return save(fig, out_stem or figure)
 
 
-def draw(figure: str, run_dir, base_dir=None, out_stem=None) -> list[str]:
+def draw(figure: str, run_dir, base_dir=None, out_stem=None, optimum_dir=None) -> list[str]:
     fn = four_panel if figure in ("fig9", "fig10") else six_panel
-    return fn(figure, run_dir, base_dir, out_stem)
+    return fn(figure, run_dir, base_dir, out_stem, optimum_dir)
