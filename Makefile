@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install reproduce test lint bench clean clean-cache
+.PHONY: install reproduce test test-slurm lint bench clean clean-cache
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,11 @@ lint: $(STAMP)
 
 test: $(STAMP) lint
 	$(BIN)/python -m pytest -q
+
+# The study on a real local SLURM cluster (as root): scripts/slurm/{up,down,test}.sh
+test-slurm: $(STAMP)
+	$(BIN)/pip install --quiet -r requirements-slurm.lock
+	PYTHON=$(BIN)/python bash scripts/slurm/test.sh
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

@@ -94,7 +94,18 @@ def test_hydra_rejects_unknown_names_keys_and_types_by_their_full_key(override, 
 
 def test_every_config_file_is_in_a_known_group():
     groups = {p.name for p in CONF_DIR.iterdir() if p.is_dir()}
-    assert groups == {"robot", "surface", "scenario", "objective", "basis", "planner", "experiment", "sweep"}
+    assert groups == {
+        "robot",
+        "surface",
+        "scenario",
+        "objective",
+        "basis",
+        "planner",
+        "experiment",
+        "sweep",
+        "hydra",
+    }
+    assert sorted(p.name for p in (CONF_DIR / "hydra").rglob("*.yaml")) == ["slurm.yaml"]  # the launcher
     assert len(list(Path(CONF_DIR, "surface").glob("*.yaml"))) == 7
 
 
