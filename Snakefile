@@ -35,6 +35,7 @@ RUN_JOBS = (
 )
 ALTERNATIVES = [f"results/runs/{r['run_id']}/summary.parquet" for r in STOP_RULE_RUNS + OPTIMUM]
 STUDY_CHUNKS = int(config.get("study_chunks", 24))
+CALIBRATION_CHUNKS = int(config.get("calibration_chunks", 8))
 FIGURE_CODE = sorted(str(p) for p in Path(workflow.basedir, "slipplan", "figures").glob("*.py"))
 # the figures whose runs this sweep has: all eight for the paper, fig10 for the `ci` sweep
 FIGURES = [f for f, runs in FIGURE_RUNS.items() if all(r in RUN_OF for r in runs if r)]
@@ -176,6 +177,82 @@ rule robustness_figure:
         bin=BIN,
     shell:
         "{params.bin}/slipplan-figure robustness --table {input.table} --out paper_figures/robustness > {log} 2>&1"
+
+
+rule calibration:
+    input:
+        "results/calibration.parquet",
+        "paper_figures/calibration.png",
+        "paper_figures/slip_accrual.png",
+
+
+rule calibration_chunk:
+    output:
+        "results/calibration/chunks/{chunk}.parquet",
+    log:
+        "logs/calibration/chunk_{chunk}.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+        chunks=CALIBRATION_CHUNKS,
+    shell:
+        "{params.bin}/slipplan-batch --sweep calibration --chunk {wildcards.chunk} --chunks {params.chunks} "
+        "--summary-out {output} > {log} 2>&1"
+
+
+rule calibration_table:
+    input:
+        expand("results/calibration/chunks/{chunk}.parquet", chunk=range(CALIBRATION_CHUNKS)),
+    output:
+        "results/calibration.parquet",
+        "results/calibration_scores.csv",
+    log:
+        "logs/calibration/table.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+    shell:
+        "{params.bin}/slipplan-aggregate calibration --out-prefix results/calibration {input} > {log} 2>&1"
+
+
+rule calibration_figure:
+    input:
+        table="results/calibration.parquet",
+        code=FIGURE_CODE,
+    output:
+        png=report("paper_figures/calibration.png", category="Calibration"),
+        pdf="paper_figures/calibration.pdf",
+    log:
+        "logs/figures/calibration.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+    shell:
+        "{params.bin}/slipplan-figure calibration --table {input.table} --out paper_figures/calibration > {log} 2>&1"
+
+
+ACCRUAL = ["table3_1a", "table3_1b", "table3_2a", "table3_2b", "table3_2a_slip", "table3_2b_slip"]
+
+
+rule slip_accrual_figure:
+    input:
+        [f"results/runs/{RUN_OF[e]}/{f}" for e in ACCRUAL if e in RUN_OF for f in ("trajectory.parquet", "summary.parquet")],
+        code=FIGURE_CODE,
+    output:
+        png=report("paper_figures/slip_accrual.png", category="Calibration"),
+        pdf="paper_figures/slip_accrual.pdf",
+    log:
+        "logs/figures/slip_accrual.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+        runs=" ".join(f"results/runs/{RUN_OF[e]}" for e in ACCRUAL if e in RUN_OF),
+    shell:
+        "{params.bin}/slipplan-figure slip_accrual --runs {params.runs} --out paper_figures/slip_accrual > {log} 2>&1"
 
 
 rule study:

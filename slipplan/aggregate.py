@@ -60,11 +60,24 @@ def main(argv: list[str] | None = None) -> None:
     t.add_argument(
         "--alternatives", nargs="*", default=[], help="summaries of the stop_rules and optimum sweeps"
     )
+    c = sub.add_parser("calibration", help="Table 3's 0S rows over the open values (conf/sweep/calibration)")
+    c.add_argument("--out-prefix", required=True)
+    c.add_argument("inputs", nargs="+", help="summary Parquet files of the calibration runs")
     r = sub.add_parser("robustness", help="each stored plan run open loop on every surface and perturbation")
     r.add_argument("--out", required=True)
     r.add_argument("runs", nargs="+", help="run directories (config.yaml + summary.parquet)")
     args = ap.parse_args(argv)
-    if args.cmd == "robustness":
+    if args.cmd == "calibration":
+        from slipplan.calibration import calibration_table, scores
+
+        table = calibration_table(combine(args.inputs))
+        prefix = Path(args.out_prefix)
+        write_parquet(table, prefix.with_suffix(".parquet"), inputs_provenance(args.inputs))
+        ranked = scores(table).sort_values("worst_log_slip_ratio")
+        write_atomic(
+            prefix.with_name(prefix.name + "_scores.csv"), lambda tmp: ranked.to_csv(tmp, index=False)
+        )
+    elif args.cmd == "robustness":
         paths = [str(Path(d) / "summary.parquet") for d in args.runs]
         write_parquet(robustness_table(args.runs), Path(args.out), inputs_provenance(paths))
     elif args.cmd == "summary":

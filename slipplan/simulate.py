@@ -107,7 +107,8 @@ class SimulationResult:
     switches: list[Switch]
     jacobian: np.ndarray | None  # J(T), (10, s)
     slip_jacobian: np.ndarray | None  # int dH/dx J dt, (s,)
-    integrals: dict[str, float]
+    integrals: dict[str, float]  # the four integrals of Table 3 over [0, T]
+    running_integrals: np.ndarray  # (n, 4): the same integrals over [0, t] at each sample
     status: SimulationStatus
     message: str
     method: str  # the method that produced the result
@@ -394,7 +395,8 @@ def _result(basis, lam, system, attempt, n_sens, method, fallback_from, wall) ->
         for j in range(n):
             s_long[j], s_lat[j], _, driving[j] = wheel_slips(xs[j], system.p)
     q = N_STATE + N_STATE * n_sens
-    values = z[-1, q : q + N_INTEGRALS] if ok else np.full(N_INTEGRALS, np.nan)
+    running = z[:, q : q + N_INTEGRALS] if ok else np.full((n, N_INTEGRALS), np.nan)
+    values = running[-1]
     integrals = dict(zip(INTEGRAL_NAMES, map(float, values), strict=True))
     jac = z[-1, N_STATE:q].reshape(n_sens, N_STATE).T.copy() if n_sens and ok else None
     slip_jac = z[-1, q + N_INTEGRALS :].copy() if n_sens and ok else None
@@ -409,6 +411,7 @@ def _result(basis, lam, system, attempt, n_sens, method, fallback_from, wall) ->
         jacobian=jac,
         slip_jacobian=slip_jac,
         integrals=integrals,
+        running_integrals=running,
         status=attempt.status,
         message=attempt.message.strip(),
         method=method,

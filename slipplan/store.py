@@ -38,7 +38,8 @@ PACKAGES = (
 PROVENANCE_KEY = b"slipplan"
 MODES = pd.CategoricalDtype(["braking", "driving"])
 TRAJECTORY_COLUMNS = (
-    "run_id t x y theta phi1 phi2 dx dy dtheta dphi1 dphi2 u1 u2 s_L1 s_L2 s_S1 s_S2 mode1 mode2 v".split()
+    "run_id t x y theta phi1 phi2 dx dy dtheta dphi1 dphi2 u1 u2 s_L1 s_L2 s_S1 s_S2 mode1 mode2 v "
+    "energy_cum slip_cum".split()
 )
 ITERATION_COLUMNS = (
     "run_id k error_norm secondary_value step_norm cond_G n_steps wall_s accepted damping optimality".split()
@@ -120,6 +121,8 @@ def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_ra
         "mode1": pd.Categorical(modes[:, 0], dtype=MODES),
         "mode2": pd.Categorical(modes[:, 1], dtype=MODES),
         "v": np.hypot(x[:, 5], x[:, 6]),
+        "energy_cum": tr.running_integrals[:, INTEGRAL_NAMES.index("energy_int")],
+        "slip_cum": tr.running_integrals[:, INTEGRAL_NAMES.index("slip_int")],
     }
     return pd.DataFrame(cols)[TRAJECTORY_COLUMNS]
 
@@ -145,6 +148,9 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
         "objective": spec.objective,
         "method": o.method,
         "stop_rule": o.stop_rule,
+        "lateral_attenuation": p.model.lateral_attenuation,
+        "c4": p.model.c4,
+        "friction_tail": p.model.friction_tail,
         "fourier_order": p.basis.order,
         "decay0": float(o.decay[0]),
         "decay1": float(o.decay[1]),
@@ -180,6 +186,7 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
                 "objective",
                 "method",
                 "stop_rule",
+                "friction_tail",
                 "status",
                 "secondary_status",
                 "message",
