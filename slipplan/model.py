@@ -54,7 +54,8 @@ class SlipModel:
         The share of the total normal force on wheel 1 (right): wheel 1 carries
         2 F_Z split, wheel 2 carries 2 F_Z (1 - split); 0.5 is the symmetric robot.
     lateral_attenuation : float
-        k_s of Eq. 3; the paper gives (0.9, 0.95), default 0.9.
+        k_s of Eq. 3; the paper gives (0.9, 0.95); 0.94 by the calibration criterion of the README
+        (READING.md's 0.9 was a starting point).
     c4, c5 : float
         Extended Burckhardt factors of Eq. 5 [s/m] and [1/N^2]; 0 (off) by default.
     contact_speed_eps : float
@@ -73,7 +74,7 @@ class SlipModel:
     surface: Surface = field(default_factory=lambda: SURFACES["asphalt_dry"])
     wheel_load: float | None = None
     wheel_load_split: float = 0.5
-    lateral_attenuation: float = 0.9
+    lateral_attenuation: float = 0.94  # calibrated against Table 3 (README, issue 12)
     c4: float = 0.0
     c5: float = 0.0
     contact_speed_eps: float = 1e-8

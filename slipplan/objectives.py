@@ -41,6 +41,11 @@ class EnergyTask:
         q = basis.gram(self.weight)
         return 0.5 * float(lam @ q @ lam), q @ lam
 
+    def hessian(self, basis: FourierBasis):
+        """d^2 1K / d lambda^2 = Q, constant: the map lambda -> Q the optimal method can use."""
+        q = basis.gram(self.weight)
+        return lambda lam: q
+
 
 class SlipTask:
     """1S_slip: int (x2)^T A^T(x1) A(x1) x2 dt, Jacobian int dH/dx J dt (Eqs. 37, 39, 44)."""

@@ -59,11 +59,13 @@ def minimise_on_target(
     constraint_tol: float,
     max_iter: int,
     deadline: float,
+    hessian: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> OptimizerResult:
     """Minimise ``objective`` from ``lam0`` subject to ``constraint(lam)[0] = 0``.
 
     ``objective(lam)`` returns (value, gradient), ``constraint(lam)`` returns
-    (residual, Jacobian); both may raise :class:`EvaluationFailed`.  trust-constr
+    (residual, Jacobian); both may raise :class:`EvaluationFailed`.  ``hessian``, if
+    given, is the objective's exact Hessian (else a BFGS model).  trust-constr
     stops when both its optimality measure and its constraint violation are
     below ``gtol``; the residual is scaled by gtol / constraint_tol so that the
     second test means max |residual| < constraint_tol (the optimality measure
@@ -99,7 +101,7 @@ def minimise_on_target(
                     lambda lam: objective(lam)[0],
                     lam,
                     jac=lambda lam: objective(lam)[1],
-                    hess=BFGS(),
+                    hess=hessian or BFGS(),
                     method="trust-constr",
                     constraints=[con],
                     callback=callback,

@@ -26,7 +26,7 @@ from slipplan.objectives import SecondaryTask
 from slipplan.optimal import EvaluationFailed, minimise_on_target
 from slipplan.reachability import out_of_reach
 from slipplan.simulate import IntegratorOptions, SimulationResult, simulate
-from slipplan.validation import InvalidValue, check, check_each, require
+from slipplan.validation import LIMITS, InvalidValue, check, check_each, require
 
 log = logging.getLogger("slipplan.planner")
 
@@ -195,6 +195,7 @@ class _Run:
     warm_start: str = ""
     optimality: float = np.nan
     p: np.ndarray = field(init=False)  # the model's packed parameters
+    integrator: IntegratorOptions | None = None  # the iterations' tolerances, if not the options'
 
     def __post_init__(self) -> None:
         self.p = self.problem.model.pack()
@@ -209,10 +210,12 @@ class _Run:
             p.x0,
             n_output=n_output,
             sensitivity=n_output == 0,
-            options=self.options.integrator,
+            options=self.options.integrator if n_output else (self.integrator or self.options.integrator),
             deadline=None if n_output else self.deadline,
         )
         self.max_simulation_s = max(self.max_simulation_s, sim.wall_s)
+        if "LSODA stalled" in sim.message:
+            log.info("iteration %d: %s", k, sim.message)
         if sim.fallback_from is not None:
             self.n_fallbacks += 1
             log.warning(
@@ -438,6 +441,7 @@ def _iterate_optimal(run: _Run, task: SecondaryTask | None) -> tuple[Status, Sta
             f"The warm start ({source}) did not converge; nothing to optimize.",
         )
     lam_w = warm.met[0]
+    run.integrator = _optimizer_integrator(options.integrator)
     start = _evaluate(run, len(run.history), lam_w, problem.task)
     if not isinstance(start, _Point):
         return Status.integrator_failure, None, f"The warm start's plan: {start.message}"
@@ -462,6 +466,7 @@ def _iterate_optimal(run: _Run, task: SecondaryTask | None) -> tuple[Status, Sta
         constraint_tol=0.1 * options.tol,
         max_iter=options.optimizer_max_iter,
         deadline=run.deadline,
+        hessian=getattr(problem.task, "hessian", lambda basis: None)(problem.basis),
     )
     previous = lam_w
     for step in found.steps:
@@ -472,6 +477,18 @@ def _iterate_optimal(run: _Run, task: SecondaryTask | None) -> tuple[Status, Sta
         )
         previous = step.lam
     return _verify_optimum(run, found, start)
+
+
+#: The optimizer's simulations have an rtol this much tighter than the run's: near the optimum its
+#: merit reductions fall below the default integration error of y(T), and trust-constr stalls on
+#: xtol. atol stays: a smaller one on the sensitivities brings back LSODA's stall of issue 8.
+OPTIMIZER_RTOL_FACTOR = 1e-2
+
+
+def _optimizer_integrator(options: IntegratorOptions) -> IntegratorOptions:
+    return dataclasses.replace(
+        options, rtol=max(options.rtol * OPTIMIZER_RTOL_FACTOR, LIMITS["planner.rtol"].lo)
+    )
 
 
 def _warm_start(run: _Run, task) -> tuple[_Run, str]:

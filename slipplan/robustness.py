@@ -24,7 +24,7 @@ PERTURBATIONS = {
     "mass +10%": ("mass", 1.1),
     "c1 -10%": ("c1", 0.9),
     "c1 +10%": ("c1", 1.1),
-    "k_s 0.95": ("lateral_attenuation", 0.95),
+    "k_s 0.90": ("lateral_attenuation", 0.90),  # the far end of the paper's (0.9, 0.95) from 0.94
     "load 45/55": ("wheel_load_split", 0.45),
 }
 

@@ -3,11 +3,13 @@
 The integrator is LSODA (ODEPACK, through :func:`scipy.integrate.odeint`) with a
 compiled right-hand side and a banded, compiled Jacobian; Radau
 (:func:`scipy.integrate.solve_ivp`) is the fallback, which the planner logs.
-Two LSODA settings keep it out of its non-stiff Adams mode inside the stiff
-start-up transient, where it otherwise stalls for its whole step budget
-(issue 8): the sensitivities get their own absolute tolerance
-(``SENSITIVITY_ATOL_RATIO``), and the dense path starts with an explicit first
-step ``DENSE_FIRST_STEP`` instead of one sized by its first output time (1e-9 s).
+LSODA starts in its non-stiff Adams mode, and inside the stiff start-up
+transient its switch to BDF can fail: it then stalls at t < 0.1 s for its whole
+step budget (issue 8).  Which first steps lead there depends on lambda and the
+output grid, so two measures keep it out: the sensitivities get their own
+absolute tolerance (``SENSITIVITY_ATOL_RATIO``), and a stalled attempt is cut
+short and repeated from the next of ``FIRST_STEPS`` (a fixed sequence, so the
+results stay deterministic); only after the last does the fallback run.
 
 Every integration has a work budget (``max_steps``) and a wall-clock budget
 (``max_wall_s``; checked between the switch refinements and at every Radau
@@ -43,7 +45,10 @@ from slipplan.validation import InvalidValue, check
 
 MODES = ("braking", "driving")
 METHODS = ("LSODA", "Radau")
-DENSE_FIRST_STEP = 1e-10  # s: LSODA's first step on the dense grid (its own guess stalled; see above)
+#: LSODA's first steps [s], tried in turn after a stall (0: LSODA's own guess, sized by the first output
+#: time); each attempt but the last gets STALL_BUDGET of max_steps (a dense run needs < 5,000 steps).
+FIRST_STEPS = {"sparse": (0.0, 1e-10, 1e-12), "dense": (1e-10, 0.0, 1e-12)}
+STALL_BUDGET = 0.1
 #: The sensitivity columns J and the slip task's gradient start at exactly 0; an absolute
 #: tolerance of atol on them kept LSODA in its Adams mode for 200,000 steps inside the
 #: start-up transient (issue 8's reproducer).  They are held to rtol and this multiple of atol.
@@ -165,7 +170,7 @@ def _atol_vector(n_sens: int, opts: IntegratorOptions) -> np.ndarray:
     return atol
 
 
-def _lsoda(system: _System, z0: np.ndarray, t_out: np.ndarray, first_step: float = 0.0) -> _Attempt:
+def _lsoda(system, z0, t_out, first_step: float = 0.0, max_steps: int | None = None) -> _Attempt:
     """LSODA from ``z0`` at t_out[0] to every later t_out (first_step 0: LSODA's own guess)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the outcome is read from infodict below
@@ -179,7 +184,7 @@ def _lsoda(system: _System, z0: np.ndarray, t_out: np.ndarray, first_step: float
             mu=BAND,
             rtol=system.opts.rtol,
             atol=system.atol,
-            mxstep=system.opts.max_steps,
+            mxstep=max_steps or system.opts.max_steps,
             h0=first_step,
             full_output=True,
             tfirst=True,
@@ -314,7 +319,17 @@ def simulate(
 def _integrate(method: str, system: _System, t_grid: np.ndarray, dense: bool) -> _Attempt:
     if method == "Radau":
         return _radau(system, t_grid, dense)
-    attempt = _lsoda(system, system.z0, t_grid, DENSE_FIRST_STEP if dense else 0.0)
+    steps = FIRST_STEPS["dense" if dense else "sparse"]
+    for n, first_step in enumerate(steps):
+        last = n == len(steps) - 1
+        budget = None if last else max(1, int(STALL_BUDGET * system.opts.max_steps))
+        attempt = _lsoda(system, system.z0, t_grid, first_step, budget)
+        if attempt.status is not SimulationStatus.work_limit or last:
+            break
+    if n:
+        attempt.message = (
+            f"{attempt.message} (LSODA stalled {n}x; restarted with first step {first_step:g} s)"
+        )
     if attempt.status is SimulationStatus.success and dense:
         return _refine_switches(system, attempt)
     return attempt

@@ -319,6 +319,26 @@ def test_the_dense_trajectory_that_stalled_lsoda_integrates_without_fallback():
     assert res.success and res.method == "LSODA" and res.n_steps < 10_000
 
 
+#: The returned plan of a study run (asphalt_dry, task_turn, order 3, k_s = 0.94) on whose dense grid
+#: LSODA stalled from the first step 1e-10 s; its own guess integrates it.
+RESTART_LAMBDA = [
+    0.30274731557174117, -0.03855721930558585, 0.023558224385130947, -0.023248389670983735,
+    0.0025321922327858535, -0.014782285899037243, 0.0015134192039137442, 0.3213640435618252,
+    -0.05097945951782654, -0.004634735512651056, -0.029419760373778636, -0.0008780956421362326,
+    -0.019630552348534763, 0.00033902570912678595,
+]  # fmt: skip
+
+
+def test_a_stalled_lsoda_restarts_from_another_first_step_instead_of_falling_back():
+    spec = to_run_spec(compose_run(["scenario=task_turn", "basis=fourier3"]))
+    p = spec.problem
+    start = time.perf_counter()
+    res = simulate(p.model, p.basis, np.array(RESTART_LAMBDA), p.x0, n_output=401, sensitivity=False,
+                   options=IntegratorOptions(fallback=None))  # fmt: skip
+    assert res.success and res.method == "LSODA" and "restarted" in res.message
+    assert time.perf_counter() - start < 2.0  # the stalled attempt is cut at 10 % of max_steps
+
+
 def test_a_failed_run_stores_its_smallest_error_iterate_and_says_so():
     problem, opts = planning_problem("fig3")
     res = plan(problem, PlannerOptions(decay=opts.decay, max_iter=3))
