@@ -6,6 +6,7 @@ and writes them to benchmarks/results.json.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import statistics
@@ -18,7 +19,7 @@ from pathlib import Path
 from slipplan.config import to_run_spec
 from slipplan.paper import PAPER_RUNS, planning_problem
 from slipplan.planner import plan
-from slipplan.simulate import simulate
+from slipplan.simulate import IntegratorOptions, simulate
 from slipplan.workflow import compose_run
 
 REPEATS = int(os.environ.get("SLIPPLAN_BENCH_REPEATS", "7"))
@@ -52,18 +53,34 @@ def cold_process_s(cache_dir: str | None) -> float:
     return time.perf_counter() - t
 
 
+def with_integrator(options, method: str):
+    return dataclasses.replace(options, integrator=dataclasses.replace(options.integrator, method=method))
+
+
 def main() -> None:
     results: dict[str, float] = {}
-    problem, _ = paper_problem("fig3")
-    lam0 = problem.lambda0
-    results["augmented_simulation_ms"] = 1e3 * median_time(
-        lambda: simulate(problem.model, problem.basis, lam0, problem.x0)
-    )
-    results["state_only_simulation_ms"] = 1e3 * median_time(
-        lambda: simulate(problem.model, problem.basis, lam0, problem.x0, sensitivity=False)
-    )
     problem, opts = paper_problem("fig3")
-    results["planning_fig3_s"] = median_time(lambda: plan(problem, opts), repeats=max(3, REPEATS // 2))
+    lam0 = problem.lambda0
+    for suffix, method in (("", "LSODA"), ("_bdf", "BDF")):  # the default, then the compiled loop
+        integrator = IntegratorOptions(method=method)
+        results[f"augmented_simulation{suffix}_ms"] = 1e3 * median_time(
+            lambda integrator=integrator: simulate(
+                problem.model, problem.basis, lam0, problem.x0, options=integrator
+            )
+        )
+        results[f"state_only_simulation{suffix}_ms"] = 1e3 * median_time(
+            lambda integrator=integrator: simulate(
+                problem.model, problem.basis, lam0, problem.x0, sensitivity=False, options=integrator
+            )
+        )
+        fig3 = with_integrator(opts, method)
+        results[f"planning_fig3{suffix}_s"] = median_time(
+            lambda fig3=fig3: plan(problem, fig3), repeats=max(3, REPEATS // 2)
+        )
+    results["bdf_speedup_augmented_simulation"] = (
+        results["augmented_simulation_ms"] / results["augmented_simulation_bdf_ms"]
+    )
+    results["bdf_speedup_planning_fig3"] = results["planning_fig3_s"] / results["planning_fig3_bdf_s"]
     ice = to_run_spec(
         compose_run(["surface=ice", "scenario=task_park", "basis=fourier3", "planner.method=robust"])
     )
@@ -72,6 +89,8 @@ def main() -> None:
     results["planning_optimal_1a_s"] = median_time(lambda: plan(optimal.problem, optimal.options), repeats=3)
     problems = [paper_problem(n) for n in PAPER_RUNS]
     results["paper_runs_total_s"] = median_time(lambda: [plan(p, o) for p, o in problems], repeats=3)
+    problems_bdf = [(p, with_integrator(o, "BDF")) for p, o in problems]
+    results["paper_runs_total_bdf_s"] = median_time(lambda: [plan(p, o) for p, o in problems_bdf], repeats=3)
     results["cold_process_cached_s"] = statistics.median(cold_process_s(None) for _ in range(3))
     with tempfile.TemporaryDirectory() as empty:
         results["cold_process_uncached_s"] = cold_process_s(empty)

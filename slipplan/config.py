@@ -40,6 +40,7 @@ def _choices(name: str, values) -> type[enum.Enum]:
 StopRule = _choices("StopRule", STOP_RULES)
 FrictionTail = _choices("FrictionTail", FRICTION_TAILS)
 Objective = _choices("Objective", OBJECTIVES)
+Integrator = _choices("Integrator", METHODS)
 Fallback = _choices("Fallback", (*METHODS, "none"))
 Method = _choices("Method", PLANNER_METHODS)
 
@@ -118,6 +119,7 @@ class PlannerConf:
     atol: float = _INTEGRATOR.atol
     max_steps: int = _INTEGRATOR.max_steps
     max_simulation_s: float = _INTEGRATOR.max_wall_s
+    integrator: Integrator = Integrator[_INTEGRATOR.method]
     fallback: Fallback = Fallback[_INTEGRATOR.fallback or "none"]
 
 
@@ -267,6 +269,7 @@ def to_run_spec(cfg: DictConfig) -> RunSpec:
         optimality_tol=pl["optimality_tol"],
         optimizer_max_iter=pl["optimizer_max_iter"],
         integrator=IntegratorOptions(
+            method=pl["integrator"],
             rtol=pl["rtol"],
             atol=pl["atol"],
             max_steps=pl["max_steps"],

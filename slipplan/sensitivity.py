@@ -41,6 +41,12 @@ def _controls(t, lam, order, omega, row):
 
 
 @njit(cache=True)
+def control_vector(t, lam, order, omega):
+    """u(t) = Ps(t) lambda (Eq. 12)."""
+    return _controls(t, lam, order, omega, np.empty(2 * order + 1))
+
+
+@njit(cache=True)
 def slip_power_gradient(x, p):
     """H = |A(w) w_dot|^2 and dH/dx, shape (10,) (integrand of Eq. 37)."""
     th = x[2] / p[P_HALF_AXLE]

@@ -1,0 +1,12 @@
+"""Integrator backends of the augmented system, one module each, all with one signature.
+
+    integrate(system: System, z0, t_out) -> Attempt
+
+``LSODA`` (the default) and ``Radau`` call the compiled right-hand side from
+scipy; ``BDF`` runs its whole loop compiled.  Switch location and result assembly
+are in :mod:`slipplan.simulate`, apart from every backend.
+"""
+
+from slipplan.integrators import bdf, lsoda, radau
+
+METHODS = {"BDF": bdf.integrate, "LSODA": lsoda.integrate, "Radau": radau.integrate}

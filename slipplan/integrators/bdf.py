@@ -1,0 +1,359 @@
+"""A variable-order BDF (orders 1-5) whose whole integration loop is compiled (numba).
+
+The step, order and interpolation logic follow scipy's ``BDF``
+(scipy/integrate/_ivp/bdf.py: quasi-constant step, difference array) with its
+kappas set to 0 (the plain BDF formulas; the NDF kappas gave 15x larger global
+errors on this model at the same rtol).  The corrector follows LSODE's: a
+simultaneous Newton iteration on the whole augmented system (:mod:`slipplan.sensitivity`)
+with the matrix diag(I - cA, ..., I - cA, I), one 10 x 10 matrix shared by the
+state and every column of J; A is re-evaluated every 20 steps and after a failed
+corrector, the convergence test is LSODE's, and the rate estimate is carried from step to step.
+
+There is no Python call per step: from t_out[0] to t_out[-1] is one compiled call.
+Inside it only the step budget applies; the time budget is checked by the caller.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from slipplan.dynamics import N_STATE, state_jacobian
+from slipplan.integrators.base import Attempt, SimulationStatus, System
+from slipplan.sensitivity import augmented_rhs, control_vector
+
+MAX_ORDER = 5
+NEWTON_MAXITER = 3  # LSODE's maxcor
+NEWTON_SHRINK = 0.25  # LSODE's step factor after a failed corrector with a fresh Jacobian
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+MIN_GAIN = 1.1  # a step factor in [1, MIN_GAIN) after an accepted step keeps step and order
+GAMMA = np.concatenate((np.zeros(1), np.cumsum(1.0 / np.arange(1, MAX_ORDER + 1))))
+ALPHA = GAMMA  # kappa = 0: the BDF formulas (scipy's NDF kappas gave 15x larger global errors here)
+ERROR_CONST = 1.0 / np.arange(1, MAX_ORDER + 2)
+
+SUCCESS, WORK_LIMIT, FAILED = 0, 1, 2
+EPS = np.finfo(np.float64).eps
+JACOBIAN_MAX_AGE = 20  # accepted steps between Jacobian evaluations (LSODE's msbp)
+
+
+@njit(cache=True, fastmath=True)
+def _norm(v, weight, n_ctrl):
+    """RMS of v * weight over the n_ctrl controlled components (the others have weight 0)."""
+    total = 0.0
+    for i in range(v.shape[0]):
+        r = v[i] * weight[i]
+        total += r * r
+    return math.sqrt(total / n_ctrl)
+
+
+@njit(cache=True)
+def _weights(atol, rtol, z, weight):
+    for i in range(z.shape[0]):
+        weight[i] = 1.0 / (atol[i] + rtol * abs(z[i]))  # 0 where atol is inf
+
+
+@njit(cache=True)
+def _newton_matrix(a, c, m_inv):
+    """m_inv = ((I - c A)^-1)^T, by Gauss-Jordan elimination with partial pivoting."""
+    n = N_STATE
+    w = np.empty((n, 2 * n))
+    for i in range(n):
+        for j in range(n):
+            w[i, j] = -c * a[i, j]
+            w[i, n + j] = 0.0
+        w[i, i] += 1.0
+        w[i, n + i] = 1.0
+    for k in range(n):
+        pk = k
+        for i in range(k + 1, n):
+            if abs(w[i, k]) > abs(w[pk, k]):
+                pk = i
+        if pk != k:
+            for j in range(2 * n):
+                w[k, j], w[pk, j] = w[pk, j], w[k, j]
+        inv = 1.0 / w[k, k]
+        for j in range(2 * n):
+            w[k, j] *= inv
+        for i in range(n):
+            if i != k:
+                f = w[i, k]
+                if f != 0.0:
+                    for j in range(k, 2 * n):
+                        w[i, j] -= f * w[k, j]
+    for i in range(n):
+        for j in range(n):
+            m_inv[j, i] = w[i, n + j]  # stored transposed, for _block_solve
+
+
+@njit(cache=True)
+def _compute_r(order, factor):
+    """The matrix that changes the difference array's step size by ``factor`` (scipy's compute_R)."""
+    m = np.zeros((order + 1, order + 1))
+    m[0, :] = 1.0
+    for i in range(1, order + 1):
+        for j in range(1, order + 1):
+            m[i, j] = (i - 1 - factor * j) / i
+    for i in range(1, order + 1):
+        for j in range(order + 1):
+            m[i, j] *= m[i - 1, j]
+    return m
+
+
+@njit(cache=True)
+def _change_d(d, order, factor):
+    """Rescale the difference array to a step ``factor`` times the current one (scipy's change_D)."""
+    r = _compute_r(order, factor)
+    u = _compute_r(order, 1.0)
+    n = order + 1
+    ru = np.zeros((n, n))
+    for i in range(n):
+        for k in range(n):
+            for j in range(n):
+                ru[i, j] += r[i, k] * u[k, j]
+    old = d[:n].copy()
+    d[:n] = 0.0
+    for k in range(n):  # D[j] = sum_k RU[k, j] D_old[k], contiguous along the components
+        for j in range(n):
+            f = ru[k, j]
+            for i in range(d.shape[1]):
+                d[j, i] += f * old[k, i]
+
+
+@njit(cache=True)
+def _interpolate(d, order, t_new, h, t):
+    """The BDF interpolant of the last step at t (scipy's BdfDenseOutput)."""
+    z = d[0].copy()
+    prod = 1.0
+    for k in range(order):
+        prod *= (t - (t_new - h * k)) / (h * (1 + k))
+        z += d[k + 1] * prod
+    return z
+
+
+@njit(cache=True)
+def _factor(error_norm, exponent):
+    return np.inf if error_norm == 0.0 else error_norm ** (-1.0 / exponent)
+
+
+@njit(cache=True)
+def _initial_step(t0, z0, f0, weight, n_ctrl, model_args):
+    """scipy's select_initial_step for a first-order method, on the controlled components."""
+    p, lam, order, omega, n_sens = model_args
+    d0 = _norm(z0, weight, n_ctrl)
+    d1 = _norm(f0, weight, n_ctrl)
+    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    f1 = augmented_rhs(t0 + h0, z0 + h0 * f0, p, lam, order, omega, n_sens)
+    d2 = _norm(f1 - f0, weight, n_ctrl) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** 0.5
+    return min(100.0 * h0, h1)
+
+
+@njit(cache=True)
+def _block_solve(m_inv, r, n_blocks):
+    """Apply diag(M, ..., M, I)^-1 to r in place: M^-1 on the state and every column of J."""
+    n = N_STATE
+    out = np.zeros(n)
+    for blk in range(n_blocks):
+        o = n * blk
+        out[:] = 0.0
+        for j in range(n):  # column by column: the inner loop is contiguous and vectorises
+            v = r[o + j]
+            for i in range(n):
+                out[i] += m_inv[j, i] * v
+        for i in range(n):
+            r[o + i] = out[i]
+
+
+@njit(cache=True)
+def _corrector(t_new, z_pred, psi, c, m_inv, weight, n_ctrl, tol, rate, p, lam, order, omega, n_sens):
+    """The simultaneous corrector of the BDF equation d = c F(z_pred + d) - psi.
+
+    Newton's iteration with the matrix diag(I - c A, ..., I - c A, I), one inverted
+    10 x 10 matrix for the state and every column of J (the terms dA/dx J are left out,
+    which only slows convergence).  LSODE's test: converged when |dz| min(1, 1.5 rate)
+    <= tol, with the rate estimate carried from step to step; diverged when |dz| doubles.
+    Returns (converged, iterations, d, rate).
+    """
+    nz = z_pred.shape[0]
+    z = z_pred.copy()
+    d = np.zeros(nz)
+    norm_old = 0.0
+    for k in range(NEWTON_MAXITER):
+        r = augmented_rhs(t_new, z, p, lam, order, omega, n_sens)
+        for i in range(nz):
+            r[i] = c * r[i] - psi[i] - d[i]
+        _block_solve(m_inv, r, n_sens + 1)
+        norm = _norm(r, weight, n_ctrl)
+        if not math.isfinite(norm) or (k > 0 and norm > 2.0 * norm_old):
+            return False, k + 1, d, rate
+        if k > 0:
+            rate = max(0.2 * rate, norm / norm_old)
+        z += r
+        d += r
+        if norm * min(1.0, 1.5 * rate) <= tol:
+            return True, k + 1, d, rate
+        norm_old = norm
+    return False, NEWTON_MAXITER, d, rate
+
+
+@njit(cache=True)
+def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, max_order):
+    """Integrate the augmented system from t_out[0], returning z at every t_out.
+
+    The order stays at most ``max_order`` (<= MAX_ORDER; LSODE's maxord).  Components whose
+    ``atol`` is inf do not steer the step size (CVODES' errconS).
+    Returns (z_out, status, steps, rhs calls, Jacobians), status SUCCESS, WORK_LIMIT or FAILED;
+    rows of z_out past a failure are NaN.
+    """
+    nz = z0.shape[0]
+    n_out = t_out.shape[0]
+    z_out = np.full((n_out, nz), np.nan)
+    z_out[0] = z0
+    t, t_end = t_out[0], t_out[-1]
+    weight = np.empty(nz)
+    n_ctrl = max(1, int(np.sum(np.isfinite(atol))))
+    f0 = augmented_rhs(t, z0, p, lam, order, omega, n_sens)
+    _weights(atol, rtol, z0, weight)
+    h_abs = _initial_step(t, z0, f0, weight, n_ctrl, (p, lam, order, omega, n_sens))
+    n_rhs, n_jac = 2, 1
+    diffs = np.zeros((MAX_ORDER + 3, nz))
+    diffs[0] = z0
+    diffs[1] = h_abs * f0
+    k_ord, n_equal, steps, j_out, jac_age = 1, 0, 0, 1, 0
+    a = state_jacobian(z0[:N_STATE], control_vector(t, lam, order, omega), p)
+    m_inv = np.empty((N_STATE, N_STATE))
+    m_c = np.nan  # the c of m_inv
+    rate = 0.7  # LSODE's initial convergence rate estimate
+    z_pred = np.empty(nz)
+    psi = np.empty(nz)
+    while t < t_end:
+        if steps >= max_steps:
+            return z_out, WORK_LIMIT, steps, n_rhs, n_jac
+        if h_abs < 10.0 * EPS * max(abs(t), 1.0) or not math.isfinite(h_abs):
+            return z_out, FAILED, steps, n_rhs, n_jac
+        steps += 1
+        if t + h_abs >= t_end or t_end - (t + h_abs) < 1e-12 * max(1.0, abs(t_end)):
+            _change_d(diffs, k_ord, (t_end - t) / h_abs)
+            h_abs, n_equal = t_end - t, 0
+        h = h_abs
+        t_new = t_end if h == t_end - t else t + h
+        _predict(diffs, k_ord, z_pred, psi)
+        _weights(atol, rtol, z_pred, weight)
+        c = h / ALPHA[k_ord]
+        if c != m_c:
+            _newton_matrix(a, c, m_inv)
+            m_c = c
+        tol = 0.5 / ((k_ord + 2) * ERROR_CONST[k_ord])  # the corrector's share of the error test
+        ok, n_iter, d, rate = _corrector(
+            t_new, z_pred, psi, c, m_inv, weight, n_ctrl, tol, rate, p, lam, order, omega, n_sens
+        )
+        n_rhs += n_iter
+        if not ok:
+            if jac_age > 0:  # retry with the Jacobian at the predicted state
+                a = state_jacobian(z_pred[:N_STATE], control_vector(t_new, lam, order, omega), p)
+                n_jac += 1
+                jac_age, m_c = 0, np.nan
+            else:
+                h_abs *= NEWTON_SHRINK
+                _change_d(diffs, k_ord, NEWTON_SHRINK)
+                n_equal = 0
+            continue
+        safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
+        error_norm = ERROR_CONST[k_ord] * _norm(d, weight, n_ctrl)
+        if not math.isfinite(error_norm) or error_norm > 1.0:
+            factor = MIN_FACTOR
+            if math.isfinite(error_norm):
+                factor = max(MIN_FACTOR, safety * error_norm ** (-1.0 / (k_ord + 1)))
+            h_abs *= factor
+            _change_d(diffs, k_ord, factor)
+            n_equal = 0
+            continue
+        t = t_new
+        _update_differences(diffs, k_ord, d)
+        while j_out < n_out and t_out[j_out] <= t:
+            z_out[j_out] = diffs[0] if t_out[j_out] == t else _interpolate(diffs, k_ord, t, h, t_out[j_out])
+            j_out += 1
+        jac_age += 1
+        if jac_age >= JACOBIAN_MAX_AGE:  # LSODE's msbp: a fresh Jacobian every 20 steps
+            a = state_jacobian(diffs[0, :N_STATE], control_vector(t, lam, order, omega), p)
+            n_jac += 1
+            jac_age, m_c = 0, np.nan
+        n_equal += 1
+        if n_equal < k_ord + 1:
+            continue
+        k_new, factor = _next_order(diffs, k_ord, max_order, error_norm, weight, n_ctrl, safety)
+        n_equal = 0
+        if 1.0 <= factor < MIN_GAIN and k_new == k_ord:  # a gain under 10 %: keep the step
+            continue
+        k_ord = k_new
+        h_abs *= factor
+        _change_d(diffs, k_ord, factor)
+    return z_out, SUCCESS, steps, n_rhs, n_jac
+
+
+@njit(cache=True)
+def _update_differences(diffs, k_ord, d):
+    """D[k+2] = d - D[k+1], D[k+1] = d, D[i] += D[i+1] for i = k..0 (scipy's BDF after a step)."""
+    for i in range(d.shape[0]):
+        diffs[k_ord + 2, i] = d[i] - diffs[k_ord + 1, i]
+        diffs[k_ord + 1, i] = d[i]
+        for k in range(k_ord, -1, -1):
+            diffs[k, i] += diffs[k + 1, i]
+
+
+@njit(cache=True)
+def _predict(diffs, k_ord, z_pred, psi):
+    """The predictor sum(D[0..k]) and psi = sum(gamma_j D[j]) / alpha_k of scipy's BDF."""
+    nz = z_pred.shape[0]
+    for i in range(nz):
+        zp = diffs[0, i]
+        ps = 0.0
+        for k in range(1, k_ord + 1):
+            zp += diffs[k, i]
+            ps += GAMMA[k] * diffs[k, i]
+        z_pred[i] = zp
+        psi[i] = ps / ALPHA[k_ord]
+
+
+@njit(cache=True)
+def _next_order(diffs, k_ord, max_order, error_norm, weight, n_ctrl, safety):
+    """The order (k - 1, k or k + 1) that allows the largest next step, and that step's factor."""
+    factors = np.zeros(3)  # 0: order not available
+    factors[1] = _factor(error_norm, k_ord + 1)
+    if k_ord > 1:
+        factors[0] = _factor(ERROR_CONST[k_ord - 1] * _norm(diffs[k_ord], weight, n_ctrl), k_ord)
+    if k_ord < max_order:
+        factors[2] = _factor(ERROR_CONST[k_ord + 1] * _norm(diffs[k_ord + 2], weight, n_ctrl), k_ord + 2)
+    delta = int(np.argmax(factors)) - 1
+    return k_ord + delta, min(MAX_FACTOR, safety * factors[delta + 1])
+
+
+_STATUS = {
+    SUCCESS: SimulationStatus.success,
+    WORK_LIMIT: SimulationStatus.work_limit,
+    FAILED: SimulationStatus.failed,
+}
+
+
+def integrate(system: System, z0: np.ndarray, t_out: np.ndarray) -> Attempt:
+    """z at every t_out from z0 at t_out[0], in one compiled call."""
+    z, code, steps, n_rhs, n_jac = _integrate(
+        np.ascontiguousarray(t_out, dtype=float),
+        z0,
+        *system.args,
+        system.rtol,
+        system.atol,
+        system.max_steps,
+        MAX_ORDER,
+    )
+    status = _STATUS[code]
+    message = status.value if status is not SimulationStatus.success else "Integration successful."
+    if status is SimulationStatus.success and not np.all(np.isfinite(z)):
+        status, message = SimulationStatus.failed, "the state became non-finite"
+    return Attempt(t_out, z, status, f"BDF: {message}", (steps, n_rhs, n_jac))

@@ -1,0 +1,85 @@
+"""Radau IIA (:func:`scipy.integrate.solve_ivp`), optionally with event location of the switches.
+
+A Python call per right-hand side; the step and time budgets are checked at every call.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from slipplan.dynamics import N_STATE, switching_function
+from slipplan.integrators.base import Attempt, BudgetExceeded, SimulationStatus, System
+from slipplan.sensitivity import augmented_jacobian_dense, augmented_rhs
+
+MODES = ("braking", "driving")
+
+
+def integrate(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool = False) -> Attempt:
+    """z at every t_out from z0 at t_out[0]; with ``events``, also every switch (Attempt.switches)."""
+    calls = [0]
+    max_calls = 10 * system.max_steps
+
+    def rhs(t, z, *args):
+        calls[0] += 1
+        if calls[0] > max_calls:
+            raise BudgetExceeded(SimulationStatus.work_limit)
+        if time.perf_counter() > system.deadline:
+            raise BudgetExceeded(SimulationStatus.time_limit)
+        return augmented_rhs(t, z, *args)
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = solve_ivp(
+                rhs,
+                (t_out[0], t_out[-1]),
+                z0,
+                method="Radau",
+                t_eval=t_out,
+                args=system.args,
+                rtol=system.rtol,
+                atol=system.atol,
+                jac=augmented_jacobian_dense,
+                events=_switch_events(system.p) if events else None,
+            )
+    except BudgetExceeded as stop:
+        return Attempt(t_out[:1], z0[None, :], stop.status, f"Radau: {stop.status.value}")
+    stats = (0, int(sol.nfev), int(sol.njev))  # solve_ivp does not report its step count
+    if sol.status != 0 or not np.all(np.isfinite(sol.y)):
+        return Attempt(t_out[:1], z0[None, :], SimulationStatus.failed, f"Radau: {sol.message}")
+    if events:
+        t, z, switches = _merge_events(sol)
+        return Attempt(t, z, SimulationStatus.success, f"Radau: {sol.message}", stats, switches)
+    return Attempt(sol.t, sol.y.T, SimulationStatus.success, f"Radau: {sol.message}", stats)
+
+
+def _switch_events(p):
+    """Event functions v_R u_f - v_We^2 of each wheel (Table 1), one per direction."""
+    events = []
+    for wheel in (0, 1):
+        for direction in (1.0, -1.0):
+
+            def g(t, z, *args, wheel=wheel):
+                return switching_function(z[:N_STATE], p)[wheel]
+
+            g.direction = direction
+            events.append(g)
+    return events
+
+
+def _merge_events(sol):
+    """Grid samples and switch samples in time order, with the list of (time, wheel, mode)."""
+    times, states, switches = [sol.t], [sol.y.T], []
+    for k, (te, ye) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):
+        wheel, mode = k // 2 + 1, MODES[1] if k % 2 == 0 else MODES[0]
+        switches += [(float(t), wheel, mode) for t in te]
+        if len(te):
+            times.append(te)
+            states.append(ye)
+    t = np.concatenate(times)
+    order = np.argsort(t, kind="stable")
+    return t[order], np.concatenate(states)[order], sorted(switches)

@@ -1,0 +1,116 @@
+"""The integrator backends: the compiled BDF against LSODA and Radau, its linear algebra, its budgets."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from slipplan.integrators import METHODS, bdf
+from slipplan.paper import planning_problem
+from slipplan.planner import plan
+from slipplan.sensitivity import augmented_size
+from slipplan.simulate import IntegratorOptions, SimulationStatus, simulate
+
+FIG3, FIG3_OPTIONS = planning_problem("fig3")
+REFERENCE = IntegratorOptions(method="Radau", rtol=1e-10, atol=1e-12)
+
+
+def relative(a, b):
+    return np.linalg.norm(np.asarray(a) - np.asarray(b)) / np.linalg.norm(b)
+
+
+def bdf_options(rtol=1e-8, **kw):
+    return IntegratorOptions(method="BDF", rtol=rtol, atol=1e-2 * rtol, fallback=None, **kw)
+
+
+def test_every_backend_is_selectable_by_name():
+    assert set(METHODS) == {"BDF", "LSODA", "Radau"}
+    for method in METHODS:
+        assert IntegratorOptions(method=method).method == method
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(1e-9, 1e-1))
+def test_the_newton_matrix_is_the_inverse_of_i_minus_c_a(seed, c):
+    a = np.random.default_rng(seed).normal(size=(10, 10)) * 1e3
+    m_inv_t = np.empty((10, 10))
+    bdf._newton_matrix(a, c, m_inv_t)
+    np.testing.assert_allclose((np.eye(10) - c * a) @ m_inv_t.T, np.eye(10), atol=1e-8)
+
+
+@pytest.mark.parametrize("max_order", [1, 2, 3])
+def test_the_bdf_observed_order_of_convergence_is_its_order(max_order):
+    """Error against steps on a smooth stretch of the Fig. 3 motion (t = 1..4 s, no switch): slope -k."""
+    dense = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, n_output=41, sensitivity=False)
+    j = np.searchsorted(dense.t, 1.0)
+    assert not [s for s in dense.switches if s.time > dense.t[j]]
+    z0 = np.zeros(augmented_size(0))
+    z0[:10] = dense.x[j]
+    t_out = np.array([dense.t[j], FIG3.basis.horizon])
+    model = (FIG3.model.pack(), FIG3.lambda0, FIG3.basis.order, FIG3.basis.omega, 0)
+
+    def run(rtol, k):
+        z, code, steps, _, _ = bdf._integrate(
+            t_out, z0, *model, rtol, np.full(z0.size, 1e-2 * rtol), 10**7, k
+        )
+        assert code == bdf.SUCCESS
+        return z[-1, :10], steps
+
+    reference, _ = run(1e-13, bdf.MAX_ORDER)
+    rtols = np.geomspace(1e-6, 1e-9, 4) if max_order == 1 else np.geomspace(1e-8, 1e-11, 4)
+    errors, steps = zip(
+        *[(relative(x, reference), n) for x, n in (run(r, max_order) for r in rtols)], strict=True
+    )
+    slope = np.polyfit(np.log(steps), np.log(errors), 1)[0]
+    assert abs(slope + max_order) < 0.25
+
+
+def test_the_compiled_bdf_converges_to_radau_as_rtol_tightens():
+    """x(T) and J(T) of the BDF path approach Radau at rtol 1e-10, and agree with it to 1e-6 there."""
+    ref = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=REFERENCE)
+    errors = []
+    for rtol in (1e-8, 1e-10):
+        new = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=bdf_options(rtol))
+        assert new.success and new.method == "BDF"
+        errors.append((relative(new.x_final, ref.x_final), relative(new.jacobian, ref.jacobian)))
+        integrals = [new.integrals[k] for k in ref.integrals]
+        np.testing.assert_allclose(integrals, list(ref.integrals.values()), rtol=1e-6)
+    assert errors[1][0] < errors[0][0] and errors[1][1] < errors[0][1]
+    assert max(errors[1]) < 1e-6
+
+
+def test_the_compiled_bdf_agrees_with_lsoda_at_the_default_rtol_on_fig3():
+    lsoda = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0)
+    new = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=bdf_options())
+    assert relative(new.x_final, lsoda.x_final) < 1e-6
+    assert relative(new.jacobian, lsoda.jacobian) < 1e-6
+
+
+def test_the_bdf_dense_path_locates_the_switches_of_radau_events_to_1e_7_s_at_rtol_1e_10():
+    """At the default rtol both are 2e-6 s apart on the late, slow crossing at t = 3.68 s."""
+    lam = FIG3.lambda0 + np.array([0.1, 0.05, 0.0, 0.02, 0.0, -0.1, 0.0, 0.05, 0.0, 0.0])
+    new = simulate(
+        FIG3.model, FIG3.basis, lam, FIG3.x0, n_output=201, sensitivity=False, options=bdf_options(1e-10)
+    )
+    events = simulate(FIG3.model, FIG3.basis, lam, FIG3.x0, n_output=201, sensitivity=False,
+                      switch_location="events", options=REFERENCE)  # fmt: skip
+    assert new.success and new.switches
+    assert [(s.wheel, s.mode) for s in new.switches] == [(s.wheel, s.mode) for s in events.switches]
+    np.testing.assert_allclose([s.time for s in new.switches], [s.time for s in events.switches], atol=1e-7)
+
+
+def test_the_bdf_path_ends_at_its_step_budget_with_a_status():
+    res = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=bdf_options(max_steps=20))
+    assert res.status is SimulationStatus.work_limit and res.message.startswith("BDF:")
+    assert res.jacobian is None
+
+
+@pytest.mark.parametrize("method", ["BDF", "LSODA"])
+def test_planning_fig3_converges_with_either_backend(method):
+    options = dataclasses.replace(
+        FIG3_OPTIONS, integrator=dataclasses.replace(FIG3_OPTIONS.integrator, method=method)
+    )
+    result = plan(FIG3, options)
+    assert result.status.name == "converged" and result.n_fallbacks == 0
