@@ -1,9 +1,8 @@
 """Simulation of the switched system with its variational equation (Eqs. 9, 11, 45).
 
 The integrator is a backend of :mod:`slipplan.integrators` (``options.method``):
-``LSODA`` (the default) and ``Radau`` from scipy, which call the compiled
-right-hand side once per evaluation, or ``BDF``, whose whole loop is compiled
-(opt-in: it does not yet pass every case, see the README's "Integrators").
+``BDF`` (the default), whose whole loop is compiled, or ``LSODA`` and ``Radau``
+from scipy, which call the compiled right-hand side once per evaluation.
 ``options.fallback`` is tried when the primary method fails, and the planner logs it.
 This module holds what every backend shares: the tolerances, the output grid,
 switch location and the result.
@@ -54,7 +53,7 @@ class IntegratorOptions:
     fails (None: no fallback).
     """
 
-    method: str = "LSODA"
+    method: str = "BDF"
     rtol: float = 1e-8
     atol: float = 1e-10
     max_steps: int = 200_000

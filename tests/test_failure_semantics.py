@@ -272,10 +272,12 @@ def excess_work_lambda():
     return spec.problem, res.lam
 
 
-def test_the_excess_work_reproducer_integrates_with_lsoda_in_few_steps(excess_work_lambda):
+@pytest.mark.parametrize("method", ["LSODA", "BDF"])
+def test_the_excess_work_reproducer_integrates_in_few_steps(excess_work_lambda, method):
     problem, lam = excess_work_lambda
-    res = simulate(problem.model, problem.basis, lam, problem.x0, options=IntegratorOptions(fallback=None))
-    assert res.success and res.method == "LSODA" and res.fallback_from is None
+    options = IntegratorOptions(method=method, fallback=None)
+    res = simulate(problem.model, problem.basis, lam, problem.x0, options=options)
+    assert res.success and res.method == method and res.fallback_from is None
     assert res.n_steps < 5_000  # 200,000 were not enough with atol 1e-10 on the sensitivities
 
 
@@ -311,12 +313,13 @@ DENSE_STALL_LAMBDA = [
 ]  # fmt: skip
 
 
-def test_the_dense_trajectory_that_stalled_lsoda_integrates_without_fallback():
+@pytest.mark.parametrize("method", ["LSODA", "BDF"])
+def test_the_dense_trajectory_that_stalled_lsoda_integrates_without_fallback(method):
     spec = to_run_spec(compose_run(["scenario=task_park", "basis.order=4", "objective=energy"]))
     p = spec.problem
     res = simulate(p.model, p.basis, np.array(DENSE_STALL_LAMBDA), p.x0, n_output=401, sensitivity=False,
-                   options=IntegratorOptions(fallback=None))  # fmt: skip
-    assert res.success and res.method == "LSODA" and res.n_steps < 10_000
+                   options=IntegratorOptions(method=method, fallback=None))  # fmt: skip
+    assert res.success and res.method == method and res.n_steps < 10_000
 
 
 #: The returned plan of a study run (asphalt_dry, task_turn, order 3, k_s = 0.94) on whose dense grid
@@ -334,7 +337,7 @@ def test_a_stalled_lsoda_restarts_from_another_first_step_instead_of_falling_bac
     p = spec.problem
     start = time.perf_counter()
     res = simulate(p.model, p.basis, np.array(RESTART_LAMBDA), p.x0, n_output=401, sensitivity=False,
-                   options=IntegratorOptions(fallback=None))  # fmt: skip
+                   options=IntegratorOptions(method="LSODA", fallback=None))  # fmt: skip
     assert res.success and res.method == "LSODA" and "restarted" in res.message
     assert time.perf_counter() - start < 2.0  # the stalled attempt is cut at 10 % of max_steps
 
@@ -370,7 +373,8 @@ def test_every_fallback_is_logged_and_counted(caplog):
     with caplog.at_level("WARNING", logger="slipplan.planner"):
         res = plan(problem, options, n_output=0)
     assert res.n_fallbacks >= 1 and res.max_simulation_s > 0
-    assert "iteration 0" in caplog.text and "LSODA" in caplog.text and "fell back to Radau" in caplog.text
+    default = IntegratorOptions().method
+    assert "iteration 0" in caplog.text and default in caplog.text and "fell back to Radau" in caplog.text
 
 
 def test_a_truncated_run_file_marks_the_run_incomplete(tmp_path):

@@ -8,10 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from slipplan.integrators import METHODS, bdf
+from slipplan.model import SlipModel
 from slipplan.paper import planning_problem
 from slipplan.planner import plan
 from slipplan.sensitivity import augmented_size
 from slipplan.simulate import IntegratorOptions, SimulationStatus, simulate
+from slipplan.surfaces import SURFACES
 
 FIG3, FIG3_OPTIONS = planning_problem("fig3")
 REFERENCE = IntegratorOptions(method="Radau", rtol=1e-10, atol=1e-12)
@@ -88,14 +90,15 @@ def test_the_compiled_bdf_agrees_with_lsoda_at_the_default_rtol_on_fig3():
     assert relative(new.jacobian, lsoda.jacobian) < 1e-6
 
 
-def test_the_bdf_dense_path_locates_the_switches_of_radau_events_to_1e_7_s_at_rtol_1e_10():
-    """At the default rtol both are 2e-6 s apart on the late, slow crossing at t = 3.68 s."""
+@pytest.mark.parametrize("surface", ["asphalt_dry", "snow"])
+def test_the_bdf_dense_path_locates_the_switches_of_radau_events_to_1e_7_s_at_rtol_1e_10(surface):
+    """At the default rtol they are 2e-6 s apart on the slow crossing at t = 3.68 s (asphalt), and on
+    snow BDF sees wheel 2 drive in (0, 0.2 us), where v_R = 5e-10 m/s is below the state's atol."""
+    model = SlipModel(surface=SURFACES[surface])
     lam = FIG3.lambda0 + np.array([0.1, 0.05, 0.0, 0.02, 0.0, -0.1, 0.0, 0.05, 0.0, 0.0])
-    new = simulate(
-        FIG3.model, FIG3.basis, lam, FIG3.x0, n_output=201, sensitivity=False, options=bdf_options(1e-10)
-    )
-    events = simulate(FIG3.model, FIG3.basis, lam, FIG3.x0, n_output=201, sensitivity=False,
-                      switch_location="events", options=REFERENCE)  # fmt: skip
+    grid = {"n_output": 201, "sensitivity": False}
+    new = simulate(model, FIG3.basis, lam, FIG3.x0, **grid, options=bdf_options(1e-10))
+    events = simulate(model, FIG3.basis, lam, FIG3.x0, **grid, switch_location="events", options=REFERENCE)
     assert new.success and new.switches
     assert [(s.wheel, s.mode) for s in new.switches] == [(s.wheel, s.mode) for s in events.switches]
     np.testing.assert_allclose([s.time for s in new.switches], [s.time for s in events.switches], atol=1e-7)
@@ -114,3 +117,30 @@ def test_planning_fig3_converges_with_either_backend(method):
     )
     result = plan(FIG3, options)
     assert result.status.name == "converged" and result.n_fallbacks == 0
+
+
+def _surface_cases():
+    """(surface, lambda) pairs: each paper figure's lambda0 and final lambda, and the Fig. 3 task on ice."""
+    cases = []
+    for name in ("fig3", "fig4", "fig5", "fig6"):
+        problem, options = planning_problem(name)
+        cases.append((name, problem, problem.lambda0))
+        cases.append((name, problem, plan(problem, options).lam))
+    ice = dataclasses.replace(FIG3, model=SlipModel(surface=SURFACES["ice"]))
+    robust = dataclasses.replace(FIG3_OPTIONS, method="robust")
+    cases += [("ice", ice, ice.lambda0), ("ice", ice, plan(ice, robust).lam)]
+    return cases
+
+
+@pytest.mark.parametrize("reference", ["LSODA", "Radau"])
+def test_the_bdf_path_agrees_with_tight_lsoda_and_radau_to_1e_6_on_every_surface(reference):
+    """x(T), J(T) and the four integrals at the default rtol, against rtol 1e-10 (lambda0, final lambda)."""
+    tight = IntegratorOptions(method=reference, rtol=1e-10, atol=1e-12)
+    for name, problem, lam in _surface_cases():
+        new = simulate(problem.model, problem.basis, lam, problem.x0)
+        ref = simulate(problem.model, problem.basis, lam, problem.x0, options=tight)
+        assert new.success and new.method == "BDF" and ref.success, name
+        assert relative(new.x_final, ref.x_final) < 1e-6, name
+        assert relative(new.jacobian, ref.jacobian) < 1e-6, name
+        for key, value in ref.integrals.items():
+            assert abs(new.integrals[key] - value) < 1e-6 * abs(value), (name, key)

@@ -163,10 +163,13 @@ def test_integrator_failure_is_a_status_not_an_exception():
 
 @pytest.mark.parametrize("surface", ["snow", "asphalt_dry"])
 def test_refined_switch_times_match_event_location(surface):
-    """Root-finding between samples and solve_ivp's event location at every step agree."""
+    """Root-finding between LSODA's samples and solve_ivp's event location at every step agree.
+
+    The BDF backend's counterpart is in test_integrators.py."""
     model, basis, lam, x0 = fig3_setup(surface)
     lam = lam + np.array([0.1, 0.05, 0.0, 0.02, 0.0, -0.1, 0.0, 0.05, 0.0, 0.0])  # a turning plan
-    refine = simulate(model, basis, lam, x0, n_output=201, sensitivity=False)
+    lsoda = IntegratorOptions(method="LSODA")
+    refine = simulate(model, basis, lam, x0, n_output=201, sensitivity=False, options=lsoda)
     events = simulate(model, basis, lam, x0, n_output=201, sensitivity=False, switch_location="events")
     assert [(s.wheel, s.mode) for s in refine.switches] == [(s.wheel, s.mode) for s in events.switches]
     np.testing.assert_allclose(

@@ -7,7 +7,7 @@
 #   tol          stop when |y(T) - y_d| < tol;   max_iter, stop_rule (first | secondary)
 #   secondary_rtol, secondary_max_iter           the secondary phase of stop_rule=secondary
 #   rtol, atol, max_steps, max_simulation_s      each simulation's tolerances and budgets
-#   integrator   LSODA | Radau | BDF (compiled loop, opt-in)   the simulations' integrator (README "Integrators")
+#   integrator   BDF (compiled loop, the default) | LSODA | Radau   (README "Integrators")
 #   fallback     BDF | LSODA | Radau | none       tried when a simulation fails
 #   max_run_s    the whole run's wall-clock budget
 #   method       ecsa (Eqs. 46/47, the paper's fixed decay; the default) | robust (Levenberg-Marquardt:

@@ -2,8 +2,8 @@
 
     integrate(system: System, z0, t_out) -> Attempt
 
-``LSODA`` (the default) and ``Radau`` call the compiled right-hand side from
-scipy; ``BDF`` runs its whole loop compiled.  Switch location and result assembly
+``BDF`` (the default) runs its whole loop compiled; ``LSODA`` and ``Radau``
+call the compiled right-hand side from scipy.  Switch location and result assembly
 are in :mod:`slipplan.simulate`, apart from every backend.
 """
 

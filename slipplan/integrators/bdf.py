@@ -22,7 +22,7 @@ from numba import njit
 
 from slipplan.dynamics import N_STATE, state_jacobian
 from slipplan.integrators.base import Attempt, SimulationStatus, System
-from slipplan.sensitivity import augmented_rhs, control_vector
+from slipplan.sensitivity import N_INTEGRALS, augmented_rhs, control_vector
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 3  # LSODE's maxcor
@@ -39,23 +39,36 @@ EPS = np.finfo(np.float64).eps
 JACOBIAN_MAX_AGE = 20  # accepted steps between Jacobian evaluations (LSODE's msbp)
 
 
-@njit(cache=True, fastmath=True)
-def _norm(v, weight, n_ctrl):
-    """RMS of v * weight over the n_ctrl controlled components (the others have weight 0)."""
+@njit(cache=True, error_model="numpy", fastmath=True)
+def _group_rms(v, weight, lo, hi):
     total = 0.0
-    for i in range(v.shape[0]):
+    for i in range(lo, hi):
         r = v[i] * weight[i]
         total += r * r
-    return math.sqrt(total / n_ctrl)
+    return math.sqrt(total / (hi - lo)) if hi > lo else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def _norm(v, weight, n_sens):
+    """The largest RMS of v * weight over the groups of z: x, J, the integrals, the slip gradient.
+
+    As CVODES combines the state's and the sensitivities' norms; one RMS over all of z
+    would let the 4 integrals' errors hide among the 10 s + 14 other components.
+    """
+    q = N_STATE + N_STATE * n_sens
+    m = _group_rms(v, weight, 0, N_STATE)
+    m = max(m, _group_rms(v, weight, N_STATE, q))
+    m = max(m, _group_rms(v, weight, q, q + N_INTEGRALS))
+    return max(m, _group_rms(v, weight, q + N_INTEGRALS, v.shape[0]))
+
+
+@njit(cache=True, error_model="numpy")
 def _weights(atol, rtol, z, weight):
     for i in range(z.shape[0]):
-        weight[i] = 1.0 / (atol[i] + rtol * abs(z[i]))  # 0 where atol is inf
+        weight[i] = 1.0 / (atol[i] + rtol * abs(z[i]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _newton_matrix(a, c, m_inv):
     """m_inv = ((I - c A)^-1)^T, by Gauss-Jordan elimination with partial pivoting."""
     n = N_STATE
@@ -85,10 +98,10 @@ def _newton_matrix(a, c, m_inv):
                         w[i, j] -= f * w[k, j]
     for i in range(n):
         for j in range(n):
-            m_inv[j, i] = w[i, n + j]  # stored transposed, for _block_solve
+            m_inv[j, i] = w[i, n + j]  # stored transposed, for _newton_update
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _compute_r(order, factor):
     """The matrix that changes the difference array's step size by ``factor`` (scipy's compute_R)."""
     m = np.zeros((order + 1, order + 1))
@@ -102,7 +115,7 @@ def _compute_r(order, factor):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _change_d(d, order, factor):
     """Rescale the difference array to a step ``factor`` times the current one (scipy's change_D)."""
     r = _compute_r(order, factor)
@@ -122,7 +135,7 @@ def _change_d(d, order, factor):
                 d[j, i] += f * old[k, i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _interpolate(d, order, t_new, h, t):
     """The BDF interpolant of the last step at t (scipy's BdfDenseOutput)."""
     z = d[0].copy()
@@ -133,20 +146,20 @@ def _interpolate(d, order, t_new, h, t):
     return z
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _factor(error_norm, exponent):
     return np.inf if error_norm == 0.0 else error_norm ** (-1.0 / exponent)
 
 
-@njit(cache=True)
-def _initial_step(t0, z0, f0, weight, n_ctrl, model_args):
+@njit(cache=True, error_model="numpy")
+def _initial_step(t0, z0, f0, weight, model_args):
     """scipy's select_initial_step for a first-order method, on the controlled components."""
     p, lam, order, omega, n_sens = model_args
-    d0 = _norm(z0, weight, n_ctrl)
-    d1 = _norm(f0, weight, n_ctrl)
+    d0 = _norm(z0, weight, n_sens)
+    d1 = _norm(f0, weight, n_sens)
     h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
     f1 = augmented_rhs(t0 + h0, z0 + h0 * f0, p, lam, order, omega, n_sens)
-    d2 = _norm(f1 - f0, weight, n_ctrl) / h0
+    d2 = _norm(f1 - f0, weight, n_sens) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
@@ -154,24 +167,47 @@ def _initial_step(t0, z0, f0, weight, n_ctrl, model_args):
     return min(100.0 * h0, h1)
 
 
-@njit(cache=True)
-def _block_solve(m_inv, r, n_blocks):
-    """Apply diag(M, ..., M, I)^-1 to r in place: M^-1 on the state and every column of J."""
+@njit(cache=True, error_model="numpy")
+def _newton_update(f, z, d, psi, c, m_inv, weight, n_sens):
+    """One Newton update dz = diag(M, ..., M, I)^-1 (c f - psi - d), added to z and d; returns |dz|.
+
+    M^-1 acts on the state and on every column of J; the integrals' rows are the identity.
+    One pass over z, with the norm of :func:`_norm` (the largest RMS of the four groups).
+    """
     n = N_STATE
-    out = np.zeros(n)
-    for blk in range(n_blocks):
+    q = n + n * n_sens
+    nz = z.shape[0]
+    rhs = np.empty(n)
+    sums = np.zeros(4)
+    for blk in range(n_sens + 1):
         o = n * blk
-        out[:] = 0.0
-        for j in range(n):  # column by column: the inner loop is contiguous and vectorises
-            v = r[o + j]
-            for i in range(n):
-                out[i] += m_inv[j, i] * v
+        for j in range(n):
+            rhs[j] = c * f[o + j] - psi[o + j] - d[o + j]
+        group = 0 if blk == 0 else 1
         for i in range(n):
-            r[o + i] = out[i]
+            v = 0.0
+            for j in range(n):
+                v += m_inv[j, i] * rhs[j]
+            z[o + i] += v
+            d[o + i] += v
+            w = v * weight[o + i]
+            sums[group] += w * w
+    for i in range(q, nz):
+        v = c * f[i] - psi[i] - d[i]
+        z[i] += v
+        d[i] += v
+        w = v * weight[i]
+        sums[2 if i < q + N_INTEGRALS else 3] += w * w
+    sizes = (n, q - n, N_INTEGRALS, nz - q - N_INTEGRALS)
+    norm = 0.0
+    for g in range(4):
+        if sizes[g] > 0:
+            norm = max(norm, math.sqrt(sums[g] / sizes[g]))
+    return norm
 
 
-@njit(cache=True)
-def _corrector(t_new, z_pred, psi, c, m_inv, weight, n_ctrl, tol, rate, p, lam, order, omega, n_sens):
+@njit(cache=True, error_model="numpy")
+def _corrector(t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, omega, n_sens):
     """The simultaneous corrector of the BDF equation d = c F(z_pred + d) - psi.
 
     Newton's iteration with the matrix diag(I - c A, ..., I - c A, I), one inverted
@@ -180,29 +216,23 @@ def _corrector(t_new, z_pred, psi, c, m_inv, weight, n_ctrl, tol, rate, p, lam, 
     <= tol, with the rate estimate carried from step to step; diverged when |dz| doubles.
     Returns (converged, iterations, d, rate).
     """
-    nz = z_pred.shape[0]
     z = z_pred.copy()
-    d = np.zeros(nz)
+    d = np.zeros(z_pred.shape[0])
     norm_old = 0.0
     for k in range(NEWTON_MAXITER):
-        r = augmented_rhs(t_new, z, p, lam, order, omega, n_sens)
-        for i in range(nz):
-            r[i] = c * r[i] - psi[i] - d[i]
-        _block_solve(m_inv, r, n_sens + 1)
-        norm = _norm(r, weight, n_ctrl)
+        f = augmented_rhs(t_new, z, p, lam, order, omega, n_sens)
+        norm = _newton_update(f, z, d, psi, c, m_inv, weight, n_sens)
         if not math.isfinite(norm) or (k > 0 and norm > 2.0 * norm_old):
             return False, k + 1, d, rate
         if k > 0:
             rate = max(0.2 * rate, norm / norm_old)
-        z += r
-        d += r
         if norm * min(1.0, 1.5 * rate) <= tol:
             return True, k + 1, d, rate
         norm_old = norm
     return False, NEWTON_MAXITER, d, rate
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, max_order):
     """Integrate the augmented system from t_out[0], returning z at every t_out.
 
@@ -217,10 +247,9 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
     z_out[0] = z0
     t, t_end = t_out[0], t_out[-1]
     weight = np.empty(nz)
-    n_ctrl = max(1, int(np.sum(np.isfinite(atol))))
     f0 = augmented_rhs(t, z0, p, lam, order, omega, n_sens)
     _weights(atol, rtol, z0, weight)
-    h_abs = _initial_step(t, z0, f0, weight, n_ctrl, (p, lam, order, omega, n_sens))
+    h_abs = _initial_step(t, z0, f0, weight, (p, lam, order, omega, n_sens))
     n_rhs, n_jac = 2, 1
     diffs = np.zeros((MAX_ORDER + 3, nz))
     diffs[0] = z0
@@ -243,15 +272,14 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
             h_abs, n_equal = t_end - t, 0
         h = h_abs
         t_new = t_end if h == t_end - t else t + h
-        _predict(diffs, k_ord, z_pred, psi)
-        _weights(atol, rtol, z_pred, weight)
+        _predict(diffs, k_ord, z_pred, psi, atol, rtol, weight)
         c = h / ALPHA[k_ord]
         if c != m_c:
             _newton_matrix(a, c, m_inv)
             m_c = c
         tol = 0.5 / ((k_ord + 2) * ERROR_CONST[k_ord])  # the corrector's share of the error test
         ok, n_iter, d, rate = _corrector(
-            t_new, z_pred, psi, c, m_inv, weight, n_ctrl, tol, rate, p, lam, order, omega, n_sens
+            t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, omega, n_sens
         )
         n_rhs += n_iter
         if not ok:
@@ -265,7 +293,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
                 n_equal = 0
             continue
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
-        error_norm = ERROR_CONST[k_ord] * _norm(d, weight, n_ctrl)
+        error_norm = ERROR_CONST[k_ord] * _norm(d, weight, n_sens)
         if not math.isfinite(error_norm) or error_norm > 1.0:
             factor = MIN_FACTOR
             if math.isfinite(error_norm):
@@ -287,7 +315,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
         n_equal += 1
         if n_equal < k_ord + 1:
             continue
-        k_new, factor = _next_order(diffs, k_ord, max_order, error_norm, weight, n_ctrl, safety)
+        k_new, factor = _next_order(diffs, k_ord, max_order, error_norm, weight, n_sens, safety)
         n_equal = 0
         if 1.0 <= factor < MIN_GAIN and k_new == k_ord:  # a gain under 10 %: keep the step
             continue
@@ -297,7 +325,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
     return z_out, SUCCESS, steps, n_rhs, n_jac
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _update_differences(diffs, k_ord, d):
     """D[k+2] = d - D[k+1], D[k+1] = d, D[i] += D[i+1] for i = k..0 (scipy's BDF after a step)."""
     for i in range(d.shape[0]):
@@ -307,9 +335,10 @@ def _update_differences(diffs, k_ord, d):
             diffs[k, i] += diffs[k + 1, i]
 
 
-@njit(cache=True)
-def _predict(diffs, k_ord, z_pred, psi):
-    """The predictor sum(D[0..k]) and psi = sum(gamma_j D[j]) / alpha_k of scipy's BDF."""
+@njit(cache=True, error_model="numpy")
+def _predict(diffs, k_ord, z_pred, psi, atol, rtol, weight):
+    """The predictor sum(D[0..k]), psi = sum(gamma_j D[j]) / alpha_k (scipy's BDF) and the
+    error weights 1 / (atol + rtol |z_pred|) of the step."""
     nz = z_pred.shape[0]
     for i in range(nz):
         zp = diffs[0, i]
@@ -319,17 +348,18 @@ def _predict(diffs, k_ord, z_pred, psi):
             ps += GAMMA[k] * diffs[k, i]
         z_pred[i] = zp
         psi[i] = ps / ALPHA[k_ord]
+        weight[i] = 1.0 / (atol[i] + rtol * abs(zp))
 
 
-@njit(cache=True)
-def _next_order(diffs, k_ord, max_order, error_norm, weight, n_ctrl, safety):
+@njit(cache=True, error_model="numpy")
+def _next_order(diffs, k_ord, max_order, error_norm, weight, n_sens, safety):
     """The order (k - 1, k or k + 1) that allows the largest next step, and that step's factor."""
     factors = np.zeros(3)  # 0: order not available
     factors[1] = _factor(error_norm, k_ord + 1)
     if k_ord > 1:
-        factors[0] = _factor(ERROR_CONST[k_ord - 1] * _norm(diffs[k_ord], weight, n_ctrl), k_ord)
+        factors[0] = _factor(ERROR_CONST[k_ord - 1] * _norm(diffs[k_ord], weight, n_sens), k_ord)
     if k_ord < max_order:
-        factors[2] = _factor(ERROR_CONST[k_ord + 1] * _norm(diffs[k_ord + 2], weight, n_ctrl), k_ord + 2)
+        factors[2] = _factor(ERROR_CONST[k_ord + 1] * _norm(diffs[k_ord + 2], weight, n_sens), k_ord + 2)
     delta = int(np.argmax(factors)) - 1
     return k_ord + delta, min(MAX_FACTOR, safety * factors[delta + 1])
 
