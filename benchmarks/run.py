@@ -61,7 +61,7 @@ def main() -> None:
     results: dict[str, float] = {}
     problem, opts = paper_problem("fig3")
     lam0 = problem.lambda0
-    for suffix, method in (("", "LSODA"), ("_bdf", "BDF")):  # the default, then the compiled loop
+    for suffix, method in (("", "BDF"), ("_lsoda", "LSODA")):  # the default (compiled loop), then LSODA
         integrator = IntegratorOptions(method=method)
         results[f"augmented_simulation{suffix}_ms"] = 1e3 * median_time(
             lambda integrator=integrator: simulate(
@@ -77,10 +77,10 @@ def main() -> None:
         results[f"planning_fig3{suffix}_s"] = median_time(
             lambda fig3=fig3: plan(problem, fig3), repeats=max(3, REPEATS // 2)
         )
-    results["bdf_speedup_augmented_simulation"] = (
-        results["augmented_simulation_ms"] / results["augmented_simulation_bdf_ms"]
+    results["speedup_augmented_simulation"] = (
+        results["augmented_simulation_lsoda_ms"] / results["augmented_simulation_ms"]
     )
-    results["bdf_speedup_planning_fig3"] = results["planning_fig3_s"] / results["planning_fig3_bdf_s"]
+    results["speedup_planning_fig3"] = results["planning_fig3_lsoda_s"] / results["planning_fig3_s"]
     ice = to_run_spec(
         compose_run(["surface=ice", "scenario=task_park", "basis=fourier3", "planner.method=robust"])
     )
@@ -89,8 +89,10 @@ def main() -> None:
     results["planning_optimal_1a_s"] = median_time(lambda: plan(optimal.problem, optimal.options), repeats=3)
     problems = [paper_problem(n) for n in PAPER_RUNS]
     results["paper_runs_total_s"] = median_time(lambda: [plan(p, o) for p, o in problems], repeats=3)
-    problems_bdf = [(p, with_integrator(o, "BDF")) for p, o in problems]
-    results["paper_runs_total_bdf_s"] = median_time(lambda: [plan(p, o) for p, o in problems_bdf], repeats=3)
+    problems_lsoda = [(p, with_integrator(o, "LSODA")) for p, o in problems]
+    results["paper_runs_total_lsoda_s"] = median_time(
+        lambda: [plan(p, o) for p, o in problems_lsoda], repeats=3
+    )
     results["cold_process_cached_s"] = statistics.median(cold_process_s(None) for _ in range(3))
     with tempfile.TemporaryDirectory() as empty:
         results["cold_process_uncached_s"] = cold_process_s(empty)

@@ -151,6 +151,7 @@ def test_an_error_names_its_own_key_not_a_neighbour(override, key):
         (["experiment=fig99"], ["fig99", "fig3"]),  # the available presets are listed
         (["scenario.T=-1"], ["scenario.T"]),
         (["+planner.foo=1"], ["planner.foo"]),
+        (["planner.integrator=bdf"], ["planner.integrator", "BDF", "LSODA", "Radau"]),
         (["-m", "surface=snow,ice", "planner.tol=2"], ["planner.tol"]),
     ],
 )

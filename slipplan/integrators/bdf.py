@@ -2,12 +2,13 @@
 
 The step, order and interpolation logic follow scipy's ``BDF``
 (scipy/integrate/_ivp/bdf.py: quasi-constant step, difference array) with its
-kappas set to 0 (the plain BDF formulas; the NDF kappas gave 15x larger global
-errors on this model at the same rtol).  The corrector follows LSODE's: a
+kappas set to 0 (the plain BDF formulas; scipy's NDF kappas measured as accurate
+and 3.5 % faster here, see the README's "Integrators").  The corrector follows LSODE's: a
 simultaneous Newton iteration on the whole augmented system (:mod:`slipplan.sensitivity`)
 with the matrix diag(I - cA, ..., I - cA, I), one 10 x 10 matrix shared by the
 state and every column of J; A is re-evaluated every 20 steps and after a failed
 corrector, the convergence test is LSODE's, and the rate estimate is carried from step to step.
+The error norm is the largest RMS of four groups (x, J, the integrals, the slip gradient).
 
 There is no Python call per step: from t_out[0] to t_out[-1] is one compiled call.
 Inside it only the step budget applies; the time budget is checked by the caller.
@@ -31,7 +32,7 @@ MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 MIN_GAIN = 1.1  # a step factor in [1, MIN_GAIN) after an accepted step keeps step and order
 GAMMA = np.concatenate((np.zeros(1), np.cumsum(1.0 / np.arange(1, MAX_ORDER + 1))))
-ALPHA = GAMMA  # kappa = 0: the BDF formulas (scipy's NDF kappas gave 15x larger global errors here)
+ALPHA = GAMMA  # kappa = 0: the BDF formulas
 ERROR_CONST = 1.0 / np.arange(1, MAX_ORDER + 2)
 
 SUCCESS, WORK_LIMIT, FAILED = 0, 1, 2
@@ -236,8 +237,7 @@ def _corrector(t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, o
 def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, max_order):
     """Integrate the augmented system from t_out[0], returning z at every t_out.
 
-    The order stays at most ``max_order`` (<= MAX_ORDER; LSODE's maxord).  Components whose
-    ``atol`` is inf do not steer the step size (CVODES' errconS).
+    The order stays at most ``max_order`` (<= MAX_ORDER; LSODE's maxord).
     Returns (z_out, status, steps, rhs calls, Jacobians), status SUCCESS, WORK_LIMIT or FAILED;
     rows of z_out past a failure are NaN.
     """
