@@ -71,11 +71,18 @@ def slip_power_gradient(x, p):
 @njit(cache=True)
 def augmented_rhs(t, z, p, lam, order, omega, n_sens):
     """dz/dt of the augmented system (state, Eq. 45, integrals)."""
+    dz = np.empty(z.shape[0])
+    augmented_rhs_into(t, z, p, lam, order, omega, n_sens, dz)
+    return dz
+
+
+@njit(cache=True)
+def augmented_rhs_into(t, z, p, lam, order, omega, n_sens, dz):
+    """:func:`augmented_rhs` written into dz (the compiled integrator's form: no allocation of dz)."""
     row = np.empty(2 * order + 1)
     u = _controls(t, lam, order, omega, row)
     x = z[:N_STATE]
     acc, dth, dwd = acceleration_and_jacobian(x, u, p)
-    dz = np.empty(z.shape[0])
     dz[:5] = x[5:]
     dz[5:10] = acc
     inv_l = 1.0 / p[P_HALF_AXLE]
@@ -104,7 +111,6 @@ def augmented_rhs(t, z, p, lam, order, omega, n_sens):
     dz[q + 1] = h
     dz[q + 2] = x[5] * x[5] + x[6] * x[6]
     dz[q + 3] = acc[0] * acc[0] + acc[1] * acc[1]
-    return dz
 
 
 @njit(cache=True)

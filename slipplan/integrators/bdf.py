@@ -23,7 +23,7 @@ from numba import njit
 
 from slipplan.dynamics import N_STATE, state_jacobian
 from slipplan.integrators.base import Attempt, SimulationStatus, System
-from slipplan.sensitivity import N_INTEGRALS, augmented_rhs, control_vector
+from slipplan.sensitivity import N_INTEGRALS, augmented_rhs, augmented_rhs_into, control_vector
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 3  # LSODE's maxcor
@@ -168,61 +168,50 @@ def _initial_step(t0, z0, f0, weight, model_args):
     return min(100.0 * h0, h1)
 
 
-@njit(cache=True, error_model="numpy")
-def _newton_update(f, z, d, psi, c, m_inv, weight, n_sens):
+@njit(cache=True, error_model="numpy", fastmath=True)
+def _newton_update(f, z, d, dz, psi, c, m_inv, weight, n_sens):
     """One Newton update dz = diag(M, ..., M, I)^-1 (c f - psi - d), added to z and d; returns |dz|.
 
-    M^-1 acts on the state and on every column of J; the integrals' rows are the identity.
-    One pass over z, with the norm of :func:`_norm` (the largest RMS of the four groups).
+    M^-1 (stored transposed) acts on the state and on every column of J, column by column so
+    that the inner loop is contiguous; the integrals' rows are the identity.  The norm is
+    :func:`_norm`'s (the largest RMS of the four groups).
     """
     n = N_STATE
     q = n + n * n_sens
     nz = z.shape[0]
-    rhs = np.empty(n)
-    sums = np.zeros(4)
+    dz[: n * (n_sens + 1)] = 0.0
     for blk in range(n_sens + 1):
         o = n * blk
         for j in range(n):
-            rhs[j] = c * f[o + j] - psi[o + j] - d[o + j]
-        group = 0 if blk == 0 else 1
-        for i in range(n):
-            v = 0.0
-            for j in range(n):
-                v += m_inv[j, i] * rhs[j]
-            z[o + i] += v
-            d[o + i] += v
-            w = v * weight[o + i]
-            sums[group] += w * w
+            a = c * f[o + j] - psi[o + j] - d[o + j]
+            for i in range(n):
+                dz[o + i] += a * m_inv[j, i]
     for i in range(q, nz):
-        v = c * f[i] - psi[i] - d[i]
-        z[i] += v
-        d[i] += v
-        w = v * weight[i]
-        sums[2 if i < q + N_INTEGRALS else 3] += w * w
-    sizes = (n, q - n, N_INTEGRALS, nz - q - N_INTEGRALS)
-    norm = 0.0
-    for g in range(4):
-        if sizes[g] > 0:
-            norm = max(norm, math.sqrt(sums[g] / sizes[g]))
-    return norm
+        dz[i] = c * f[i] - psi[i] - d[i]
+    for i in range(nz):
+        z[i] += dz[i]
+        d[i] += dz[i]
+    return _norm(dz, weight, n_sens)
 
 
 @njit(cache=True, error_model="numpy")
-def _corrector(t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, omega, n_sens):
+def _corrector(t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, omega, n_sens, work):
     """The simultaneous corrector of the BDF equation d = c F(z_pred + d) - psi.
 
     Newton's iteration with the matrix diag(I - c A, ..., I - c A, I), one inverted
     10 x 10 matrix for the state and every column of J (the terms dA/dx J are left out,
     which only slows convergence).  LSODE's test: converged when |dz| min(1, 1.5 rate)
     <= tol, with the rate estimate carried from step to step; diverged when |dz| doubles.
-    Returns (converged, iterations, d, rate).
+    ``work`` holds the iterate, d, f and the update (4 rows, one per step, reused).
+    Returns (converged, iterations, d, rate), d a view of ``work``.
     """
-    z = z_pred.copy()
-    d = np.zeros(z_pred.shape[0])
+    z, d, f, dz = work[0], work[1], work[2], work[3]
+    z[:] = z_pred
+    d[:] = 0.0
     norm_old = 0.0
     for k in range(NEWTON_MAXITER):
-        f = augmented_rhs(t_new, z, p, lam, order, omega, n_sens)
-        norm = _newton_update(f, z, d, psi, c, m_inv, weight, n_sens)
+        augmented_rhs_into(t_new, z, p, lam, order, omega, n_sens, f)
+        norm = _newton_update(f, z, d, dz, psi, c, m_inv, weight, n_sens)
         if not math.isfinite(norm) or (k > 0 and norm > 2.0 * norm_old):
             return False, k + 1, d, rate
         if k > 0:
@@ -260,6 +249,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
     m_c = np.nan  # the c of m_inv
     rate = 0.7  # LSODE's initial convergence rate estimate
     z_pred = np.empty(nz)
+    work = np.empty((4, nz))  # the corrector's buffers
     psi = np.empty(nz)
     while t < t_end:
         if steps >= max_steps:
@@ -279,7 +269,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
             m_c = c
         tol = 0.5 / ((k_ord + 2) * ERROR_CONST[k_ord])  # the corrector's share of the error test
         ok, n_iter, d, rate = _corrector(
-            t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, omega, n_sens
+            t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, omega, n_sens, work
         )
         n_rhs += n_iter
         if not ok:
