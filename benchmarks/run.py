@@ -38,6 +38,24 @@ def median_time(fn, repeats=REPEATS) -> float:
     return statistics.median(times)
 
 
+def paired_median_times(new, old, repeats=REPEATS) -> tuple[float, float, float]:
+    """Medians of ``new`` and ``old`` timed in alternation, and the median of the per-pair ratios old/new.
+
+    The two see the same machine state in each pair, so their ratio is robust to drifts in load.
+    """
+    new(), old()
+    pairs = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        new()
+        t_new = time.perf_counter() - t
+        t = time.perf_counter()
+        old()
+        pairs.append((t_new, time.perf_counter() - t))
+    t_new, t_old = zip(*pairs, strict=True)
+    return statistics.median(t_new), statistics.median(t_old), statistics.median(o / n for n, o in pairs)
+
+
 def cold_process_s(cache_dir: str | None) -> float:
     """Wall time of a new process that imports slipplan and runs one augmented simulation."""
     code = (
@@ -61,26 +79,21 @@ def main() -> None:
     results: dict[str, float] = {}
     problem, opts = paper_problem("fig3")
     lam0 = problem.lambda0
-    for suffix, method in (("", "BDF"), ("_lsoda", "LSODA")):  # the default (compiled loop), then LSODA
-        integrator = IntegratorOptions(method=method)
-        results[f"augmented_simulation{suffix}_ms"] = 1e3 * median_time(
-            lambda integrator=integrator: simulate(
-                problem.model, problem.basis, lam0, problem.x0, options=integrator
-            )
+    bdf, lsoda = IntegratorOptions(method="BDF"), IntegratorOptions(method="LSODA")  # the default, and LSODA
+
+    def simulation(options, sensitivity=True):
+        return lambda: simulate(
+            problem.model, problem.basis, lam0, problem.x0, sensitivity=sensitivity, options=options
         )
-        results[f"state_only_simulation{suffix}_ms"] = 1e3 * median_time(
-            lambda integrator=integrator: simulate(
-                problem.model, problem.basis, lam0, problem.x0, sensitivity=False, options=integrator
-            )
-        )
-        fig3 = with_integrator(opts, method)
-        results[f"planning_fig3{suffix}_s"] = median_time(
-            lambda fig3=fig3: plan(problem, fig3), repeats=max(3, REPEATS // 2)
-        )
-    results["speedup_augmented_simulation"] = (
-        results["augmented_simulation_lsoda_ms"] / results["augmented_simulation_ms"]
-    )
-    results["speedup_planning_fig3"] = results["planning_fig3_lsoda_s"] / results["planning_fig3_s"]
+
+    new, old, ratio = paired_median_times(simulation(bdf), simulation(lsoda))
+    results |= {"augmented_simulation_ms": 1e3 * new, "augmented_simulation_lsoda_ms": 1e3 * old}
+    results["speedup_augmented_simulation"] = ratio
+    new, old, _ = paired_median_times(simulation(bdf, False), simulation(lsoda, False))
+    results |= {"state_only_simulation_ms": 1e3 * new, "state_only_simulation_lsoda_ms": 1e3 * old}
+    fig3_bdf, fig3_lsoda = with_integrator(opts, "BDF"), with_integrator(opts, "LSODA")
+    new, old, ratio = paired_median_times(lambda: plan(problem, fig3_bdf), lambda: plan(problem, fig3_lsoda))
+    results |= {"planning_fig3_s": new, "planning_fig3_lsoda_s": old, "speedup_planning_fig3": ratio}
     ice = to_run_spec(
         compose_run(["surface=ice", "scenario=task_park", "basis=fourier3", "planner.method=robust"])
     )

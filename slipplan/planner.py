@@ -479,15 +479,19 @@ def _iterate_optimal(run: _Run, task: SecondaryTask | None) -> tuple[Status, Sta
     return _verify_optimum(run, found, start)
 
 
-#: The optimizer's simulations have an rtol this much tighter than the run's: near the optimum its
+#: The optimizer's simulations have tolerances this much tighter than the run's: near the optimum its
 #: merit reductions fall below the default integration error of y(T), and trust-constr stalls on
-#: xtol. atol stays: a smaller one on the sensitivities brings back LSODA's stall of issue 8.
-OPTIMIZER_RTOL_FACTOR = 1e-2
+#: xtol (with BDF it did so in 1(b) until atol shrank too). LSODA keeps its atol: a smaller one on
+#: the sensitivities brings back its stall of issue 8.
+OPTIMIZER_TOL_FACTOR = 1e-2
 
 
 def _optimizer_integrator(options: IntegratorOptions) -> IntegratorOptions:
+    atol_factor = 1.0 if options.method == "LSODA" else OPTIMIZER_TOL_FACTOR
     return dataclasses.replace(
-        options, rtol=max(options.rtol * OPTIMIZER_RTOL_FACTOR, LIMITS["planner.rtol"].lo)
+        options,
+        rtol=max(options.rtol * OPTIMIZER_TOL_FACTOR, LIMITS["planner.rtol"].lo),
+        atol=options.atol * atol_factor,
     )
 
 
