@@ -3,7 +3,7 @@
 The step, order and interpolation logic follow scipy's ``BDF``
 (scipy/integrate/_ivp/bdf.py: quasi-constant step, difference array) with its
 kappas set to 0 (the plain BDF formulas; scipy's NDF kappas measured as accurate
-and 3.5 % faster here, see the README's "Integrators").  The corrector follows LSODE's: a
+and 2-10 % faster here, see the README's "Integrators").  The corrector follows LSODE's: a
 simultaneous Newton iteration on the whole augmented system (:mod:`slipplan.sensitivity`)
 with the matrix diag(I - cA, ..., I - cA, I), one 10 x 10 matrix shared by the
 state and every column of J; A is re-evaluated every 20 steps and after a failed
