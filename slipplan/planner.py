@@ -26,7 +26,7 @@ from slipplan.objectives import SecondaryTask
 from slipplan.optimal import EvaluationFailed, minimise_on_target
 from slipplan.reachability import out_of_reach
 from slipplan.simulate import IntegratorOptions, SimulationResult, simulate
-from slipplan.validation import LIMITS, InvalidValue, check, check_each, require
+from slipplan.validation import InvalidValue, check, check_each, require
 
 log = logging.getLogger("slipplan.planner")
 
@@ -441,7 +441,7 @@ def _iterate_optimal(run: _Run, task: SecondaryTask | None) -> tuple[Status, Sta
             f"The warm start ({source}) did not converge; nothing to optimize.",
         )
     lam_w = warm.met[0]
-    run.integrator = _optimizer_integrator(options.integrator)
+    run.integrator = options.integrator.tightened(OPTIMIZER_TOL_FACTOR)
     start = _evaluate(run, len(run.history), lam_w, problem.task)
     if not isinstance(start, _Point):
         return Status.integrator_failure, None, f"The warm start's plan: {start.message}"
@@ -481,18 +481,8 @@ def _iterate_optimal(run: _Run, task: SecondaryTask | None) -> tuple[Status, Sta
 
 #: The optimizer's simulations have tolerances this much tighter than the run's: near the optimum its
 #: merit reductions fall below the default integration error of y(T), and trust-constr stalls on
-#: xtol (with BDF it did so in 1(b) until atol shrank too). LSODA keeps its atol: a smaller one on
-#: the sensitivities brings back its stall of issue 8.
+#: xtol (with BDF it did so in 1(b) until atol shrank too; see IntegratorOptions.tightened).
 OPTIMIZER_TOL_FACTOR = 1e-2
-
-
-def _optimizer_integrator(options: IntegratorOptions) -> IntegratorOptions:
-    atol_factor = 1.0 if options.method == "LSODA" else OPTIMIZER_TOL_FACTOR
-    return dataclasses.replace(
-        options,
-        rtol=max(options.rtol * OPTIMIZER_TOL_FACTOR, LIMITS["planner.rtol"].lo),
-        atol=options.atol * atol_factor,
-    )
 
 
 def _warm_start(run: _Run, task) -> tuple[_Run, str]:

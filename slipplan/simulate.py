@@ -17,6 +17,7 @@ raises on an integration failure: the result's ``status`` (a
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -30,7 +31,7 @@ from slipplan.integrators import radau
 from slipplan.integrators.base import Attempt, BudgetExceeded, SimulationStatus, System
 from slipplan.model import SlipModel
 from slipplan.sensitivity import INTEGRAL_NAMES, N_INTEGRALS, augmented_size
-from slipplan.validation import InvalidValue, check
+from slipplan.validation import LIMITS, InvalidValue, check
 
 MODES = radau.MODES
 METHODS = tuple(BACKENDS)
@@ -38,7 +39,6 @@ METHODS = tuple(BACKENDS)
 #: tolerance of atol on them kept LSODA in its Adams mode for 200,000 steps inside the
 #: start-up transient (issue 8's reproducer).  They are held to rtol and this multiple of atol.
 SENSITIVITY_ATOL_RATIO = 100.0
-__all__ = ["SimulationStatus", "IntegratorOptions", "SimulationResult", "Switch", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +59,14 @@ class IntegratorOptions:
     max_steps: int = 200_000
     max_wall_s: float = 20.0
     fallback: str | None = "Radau"
+
+    def tightened(self, factor: float) -> IntegratorOptions:
+        """These options with rtol and atol times ``factor`` (rtol at least its lower limit).
+
+        LSODA keeps its atol: a smaller one on the sensitivities brings back its stall of issue 8.
+        """
+        atol = self.atol if self.method == "LSODA" else self.atol * factor
+        return dataclasses.replace(self, rtol=max(self.rtol * factor, LIMITS["planner.rtol"].lo), atol=atol)
 
     def __post_init__(self) -> None:
         check("planner.rtol", self.rtol)

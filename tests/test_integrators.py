@@ -119,7 +119,8 @@ def test_planning_fig3_converges_with_either_backend(method):
     assert result.status.name == "converged" and result.n_fallbacks == 0
 
 
-def _surface_cases():
+@pytest.fixture(scope="module")
+def surface_cases():
     """(surface, lambda) pairs: each paper figure's lambda0 and final lambda, and the Fig. 3 task on ice."""
     cases = []
     for name in ("fig3", "fig4", "fig5", "fig6"):
@@ -133,10 +134,10 @@ def _surface_cases():
 
 
 @pytest.mark.parametrize("reference", ["LSODA", "Radau"])
-def test_the_bdf_path_agrees_with_tight_lsoda_and_radau_to_1e_6_on_every_surface(reference):
+def test_the_bdf_path_agrees_with_tight_lsoda_and_radau_to_1e_6_on_every_surface(reference, surface_cases):
     """x(T), J(T) and the four integrals at the default rtol, against rtol 1e-10 (lambda0, final lambda)."""
     tight = IntegratorOptions(method=reference, rtol=1e-10, atol=1e-12)
-    for name, problem, lam in _surface_cases():
+    for name, problem, lam in surface_cases:
         new = simulate(problem.model, problem.basis, lam, problem.x0)
         ref = simulate(problem.model, problem.basis, lam, problem.x0, options=tight)
         assert new.success and new.method == "BDF" and ref.success, name

@@ -338,7 +338,7 @@ def _predict(diffs, k_ord, z_pred, psi, atol, rtol, weight):
             ps += GAMMA[k] * diffs[k, i]
         z_pred[i] = zp
         psi[i] = ps / ALPHA[k_ord]
-        weight[i] = 1.0 / (atol[i] + rtol * abs(zp))
+    _weights(atol, rtol, z_pred, weight)
 
 
 @njit(cache=True, error_model="numpy")

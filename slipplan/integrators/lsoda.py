@@ -23,10 +23,8 @@ FIRST_STEPS = {"sparse": (0.0, 1e-10, 1e-12), "dense": (1e-10, 0.0, 1e-12)}
 STALL_BUDGET = 0.1
 
 
-def integrate(system: System, z0: np.ndarray, t_out: np.ndarray, restarts: bool = True) -> Attempt:
-    """z at every t_out from z0 at t_out[0]; with ``restarts``, stalls restart from FIRST_STEPS."""
-    if not restarts:
-        return _lsoda(system, z0, t_out)
+def integrate(system: System, z0: np.ndarray, t_out: np.ndarray) -> Attempt:
+    """z at every t_out from z0 at t_out[0]; a stalled attempt restarts from the next of FIRST_STEPS."""
     steps = FIRST_STEPS["dense" if t_out.size > 2 else "sparse"]
     for n, first_step in enumerate(steps):
         last = n == len(steps) - 1
