@@ -95,21 +95,38 @@ def test_a_hydra_multirun_through_submitit_writes_the_same_runs(tmp_path, local_
         pd.testing.assert_frame_equal(table, local_runs[key], check_exact=True, obj=key)
 
 
+def held_job(timeout=120):
+    """The id of the first job SLURM holds (squeue's reason JobHeldUser), or None after `timeout` s."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        queue = subprocess.run(
+            ["squeue", "-h", "-t", "PD", "-o", "%i %r"], capture_output=True, text=True, timeout=20
+        )
+        held = [line.split()[0] for line in queue.stdout.splitlines() if line.strip().endswith("JobHeldUser")]
+        if held:
+            return held[0]
+        time.sleep(0.5)
+    return None
+
+
 def test_a_cancelled_cluster_job_is_reported_failed_and_a_rerun_completes(tmp_path):
+    """One of the two run jobs is submitted held (sbatch --hold), so it is still queued when scancel
+    reaches it however fast the other job runs: cancelling a job that may already have finished would
+    make the test depend on timing (the compiled integrator runs a ci job in about a second)."""
     work = workdir(tmp_path)
     args = ["--profile", str(REPO / "profiles/slurm"), *FAST_STATUS, "--config", "sweep=ci", "--"]
     target = "results/summary.parquet"
-    cmd = [str(BIN / "snakemake"), "-s", str(work / "Snakefile"), *args, target]
+    hold = ["--set-resources", "paper_runs_0:slurm_extra='--hold'"]
+    cmd = [str(BIN / "snakemake"), "-s", str(work / "Snakefile"), *hold, *args, target]
     proc = subprocess.Popen(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    deadline, job = time.monotonic() + 120, None
-    while job is None and time.monotonic() < deadline and proc.poll() is None:
-        queue = subprocess.run(["squeue", "-h", "-o", "%i %j"], capture_output=True, text=True, timeout=20)
-        job = next((line.split()[0] for line in queue.stdout.splitlines() if line.strip()), None)
-        time.sleep(0.5)
-    assert job is not None, "no job reached the queue within 120 s"
+    job = held_job()
+    if job is None:
+        proc.kill()
+        pytest.fail("no held job reached the queue within 120 s:\n" + proc.communicate()[0])
     subprocess.run(["scancel", job], check=True, timeout=20)
     out, _ = proc.communicate(timeout=240)
     assert proc.returncode != 0 and f"SLURM-job '{job}' failed" in out, out
+    assert not (work / target).exists()
     rerun = snakemake(work, *args, target)
     assert rerun.returncode == 0, rerun.stdout + rerun.stderr
     assert len(pd.read_parquet(work / target)) == 2
