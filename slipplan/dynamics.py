@@ -56,10 +56,10 @@ def pfaffian(x, p):
 
 @njit(cache=True)
 def mass_diagonal(p):
-    """Diagonal of P(w) (Sect. 4)."""
+    """Diagonal of P(w) (Sect. 4), as a tuple (no allocation: it is read at every right-hand side)."""
     l, r = p[P_HALF_AXLE], p[P_RADIUS]
     iw = p[P_WHEEL_INERTIA] / (r * r)
-    return np.array([p[P_MASS], p[P_MASS], p[P_INERTIA] / (l * l), iw, iw])
+    return (p[P_MASS], p[P_MASS], p[P_INERTIA] / (l * l), iw, iw)
 
 
 @njit(cache=True)
@@ -90,26 +90,34 @@ def slip_forces_and_jacobian(x, p):
         g_long = (-lateral, c, s, sign, -1.0 if i == 0 else 0.0, -1.0 if i == 1 else 0.0)
         g_roll = (0.0, 0.0, 0.0, 0.0, 1.0 if i == 0 else 0.0, 1.0 if i == 1 else 0.0)
         g_cog = (0.0, vx, vy, 0.0, 0.0, 0.0)
-        dF_f = np.empty(6)
-        dF_r = np.empty(6)
-        for k in range(6):
-            dF_f[k] = dff[0] * g_long[k] + dff[1] * g_lat[k] + dff[2] * g_roll[k] + dff[3] * g_cog[k]
-            dF_r[k] = dfr[0] * g_long[k] + dfr[1] * g_lat[k] + dfr[2] * g_roll[k] + dfr[3] * g_cog[k]
         # Fs += A_iL^T F_f + A_S^T F_r
         fs[0] += c * ff + s * fr
         fs[1] += s * ff - c * fr
         fs[2] += sign * ff
         fs[3 + i] -= ff
-        dth[0] += -s * ff + c * fr + c * dF_f[0] + s * dF_r[0]
-        dth[1] += c * ff + s * fr + s * dF_f[0] - c * dF_r[0]
-        dth[2] += sign * dF_f[0]
-        dth[3 + i] -= dF_f[0]
+        df_th = _chain_rule(dff, g_long, g_lat, g_roll, g_cog, 0)
+        dr_th = _chain_rule(dfr, g_long, g_lat, g_roll, g_cog, 0)
+        dth[0] += -s * ff + c * fr + c * df_th + s * dr_th
+        dth[1] += c * ff + s * fr + s * df_th - c * dr_th
+        dth[2] += sign * df_th
+        dth[3 + i] -= df_th
         for k in range(5):
-            dwd[0, k] += c * dF_f[k + 1] + s * dF_r[k + 1]
-            dwd[1, k] += s * dF_f[k + 1] - c * dF_r[k + 1]
-            dwd[2, k] += sign * dF_f[k + 1]
-            dwd[3 + i, k] -= dF_f[k + 1]
+            df_k = _chain_rule(dff, g_long, g_lat, g_roll, g_cog, k + 1)
+            dr_k = _chain_rule(dfr, g_long, g_lat, g_roll, g_cog, k + 1)
+            dwd[0, k] += c * df_k + s * dr_k
+            dwd[1, k] += s * df_k - c * dr_k
+            dwd[2, k] += sign * df_k
+            dwd[3 + i, k] -= df_k
     return fs, dth, dwd
+
+
+@njit(cache=True)
+def _chain_rule(d_local, g_long, g_lat, g_roll, g_cog, k):
+    """dF/dv_k, v = (theta, x_dot, y_dot, w3_dot, w4_dot, w5_dot), from dF/d(a_long, a_lat, v_roll, v_CoG).
+
+    A scalar per call, not an array: this runs at every right-hand side.
+    """
+    return d_local[0] * g_long[k] + d_local[1] * g_lat[k] + d_local[2] * g_roll[k] + d_local[3] * g_cog[k]
 
 
 @njit(cache=True)

@@ -33,16 +33,16 @@ def augmented_size(n_sens: int) -> int:
 def _controls(t, lam, order, omega, row):
     fourier_row(t, order, omega, row)
     b = 2 * order + 1
-    u = np.zeros(2)
+    u0 = u1 = 0.0
     for k in range(b):
-        u[0] += row[k] * lam[k]
-        u[1] += row[k] * lam[b + k]
-    return u
+        u0 += row[k] * lam[k]
+        u1 += row[k] * lam[b + k]
+    return u0, u1
 
 
 @njit(cache=True)
 def control_vector(t, lam, order, omega):
-    """u(t) = Ps(t) lambda (Eq. 12)."""
+    """u(t) = Ps(t) lambda (Eq. 12), as the tuple (u1, u2)."""
     return _controls(t, lam, order, omega, np.empty(2 * order + 1))
 
 

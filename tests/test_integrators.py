@@ -34,12 +34,25 @@ def test_every_backend_is_selectable_by_name():
 
 
 @settings(max_examples=50, deadline=None)
-@given(st.integers(0, 2**32 - 1), st.floats(1e-9, 1e-1))
-def test_the_newton_matrix_is_the_inverse_of_i_minus_c_a(seed, c):
-    a = np.random.default_rng(seed).normal(size=(10, 10)) * 1e3
-    m_inv_t = np.empty((10, 10))
-    bdf._newton_matrix(a, c, m_inv_t)
-    np.testing.assert_allclose((np.eye(10) - c * a) @ m_inv_t.T, np.eye(10), atol=1e-8)
+@given(st.integers(0, 2**32 - 1), st.floats(1e-9, 1e-1), st.integers(0, 3))
+def test_the_newton_update_solves_with_i_minus_c_a_in_every_block(seed, c, n_sens):
+    """(I - c A) dz = r for the state and each column of J, A = [[0, I], [A21, A22]] as for x = (w, w_dot)."""
+    rng = np.random.default_rng(seed)
+    a = np.zeros((10, 10))
+    a[:5, 5:] = np.eye(5)
+    a[5:] = rng.normal(size=(5, 10)) * 1e3
+    r = rng.normal(size=augmented_size(n_sens))
+    newton = np.empty((2, 5, 5))
+    bdf._newton_matrix(a, c, newton)
+    zero = np.zeros(r.size)
+    dz = np.empty(r.size)
+    bdf._newton_update(zero, zero.copy(), zero.copy(), dz, -r, c, newton, np.ones(r.size), n_sens)
+    m = np.eye(10) - c * a
+    for blk in range(n_sens + 1):
+        block = slice(10 * blk, 10 * blk + 10)
+        backward = np.linalg.norm(m @ dz[block] - r[block]) / (np.linalg.norm(m) * np.linalg.norm(dz[block]))
+        assert backward < 1e-12, blk
+    np.testing.assert_array_equal(dz[10 * (n_sens + 1) :], r[10 * (n_sens + 1) :])  # the identity rows
 
 
 @pytest.mark.parametrize("max_order", [1, 2, 3])

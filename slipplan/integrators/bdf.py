@@ -2,12 +2,13 @@
 
 The step, order and interpolation logic follow scipy's ``BDF``
 (scipy/integrate/_ivp/bdf.py: quasi-constant step, difference array) with its
-kappas set to 0 (the plain BDF formulas; scipy's NDF kappas measured as accurate
-and 2-10 % faster here, see the README's "Integrators").  The corrector follows LSODE's: a
-simultaneous Newton iteration on the whole augmented system (:mod:`slipplan.sensitivity`)
-with the matrix diag(I - cA, ..., I - cA, I), one 10 x 10 matrix shared by the
-state and every column of J; A is re-evaluated every 20 steps and after a failed
-corrector, the convergence test is LSODE's, and the rate estimate is carried from step to step.
+kappas set to 0 (the plain BDF formulas; scipy's NDF kappas put J(T) 2e-6 off, see
+docs/integrators.md).  The corrector follows LSODE's: a simultaneous Newton iteration on the
+whole augmented system (:mod:`slipplan.sensitivity`) with the matrix diag(I - cA, ..., I - cA, I),
+one 10 x 10 matrix shared by the state and every column of J and solved through its 5 x 5
+Schur complement (A = [[0, I], [A21, A22]] for x = (w, w_dot)); A is re-evaluated every 20
+steps and after a failed corrector, the convergence test is LSODE's, and the rate estimate is
+carried from step to step.
 The error norm is the largest RMS of four groups (x, J, the integrals, the slip gradient).
 
 There is no Python call per step: from t_out[0] to t_out[-1] is one compiled call.
@@ -70,14 +71,20 @@ def _weights(atol, rtol, z, weight):
 
 
 @njit(cache=True, error_model="numpy")
-def _newton_matrix(a, c, m_inv):
-    """m_inv = ((I - c A)^-1)^T, by Gauss-Jordan elimination with partial pivoting."""
-    n = N_STATE
+def _newton_matrix(a, c, newton):
+    """The factors of I - c A that :func:`_newton_update` solves with, for A = [[0, I], [A21, A22]].
+
+    x = (w, w_dot), so the top half of every row block of A is (0, I) and I - c A has the 5 x 5
+    Schur complement S = I - c A22 - c^2 A21.  newton[0] = S^-1 (Gauss-Jordan elimination with
+    partial pivoting), newton[1] = c A21.
+    """
+    n = N_STATE // 2
     w = np.empty((n, 2 * n))
     for i in range(n):
         for j in range(n):
-            w[i, j] = -c * a[i, j]
+            w[i, j] = -c * a[n + i, n + j] - c * c * a[n + i, j]
             w[i, n + j] = 0.0
+            newton[1, i, j] = c * a[n + i, j]
         w[i, i] += 1.0
         w[i, n + i] = 1.0
     for k in range(n):
@@ -99,7 +106,7 @@ def _newton_matrix(a, c, m_inv):
                         w[i, j] -= f * w[k, j]
     for i in range(n):
         for j in range(n):
-            m_inv[j, i] = w[i, n + j]  # stored transposed, for _newton_update
+            newton[0, i, j] = w[i, n + j]
 
 
 @njit(cache=True, error_model="numpy")
@@ -169,25 +176,31 @@ def _initial_step(t0, z0, f0, weight, model_args):
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def _newton_update(f, z, d, dz, psi, c, m_inv, weight, n_sens):
+def _newton_update(f, z, d, dz, psi, c, newton, weight, n_sens):
     """One Newton update dz = diag(M, ..., M, I)^-1 (c f - psi - d), added to z and d; returns |dz|.
 
-    M^-1 (stored transposed) acts on the state and on every column of J, column by column so
-    that the inner loop is contiguous; the integrals' rows are the identity.  The norm is
+    M = I - c A acts on the state and on every column of J: with a block's residual (r1, r2)
+    split into its w and w_dot halves, M (a, b) = (r1, r2) is b = S^-1 (r2 + c A21 r1),
+    a = r1 + c b (:func:`_newton_matrix`).  The integrals' rows are the identity.  The norm is
     :func:`_norm`'s (the largest RMS of the four groups).
     """
-    n = N_STATE
-    q = n + n * n_sens
+    n = N_STATE // 2
     nz = z.shape[0]
-    dz[: n * (n_sens + 1)] = 0.0
-    for blk in range(n_sens + 1):
-        o = n * blk
-        for j in range(n):
-            a = c * f[o + j] - psi[o + j] - d[o + j]
-            for i in range(n):
-                dz[o + i] += a * m_inv[j, i]
-    for i in range(q, nz):
+    for i in range(nz):
         dz[i] = c * f[i] - psi[i] - d[i]
+    s_inv, c_a21 = newton[0], newton[1]
+    for blk in range(n_sens + 1):
+        o = N_STATE * blk
+        for i in range(n):  # r2 + c A21 r1, in place of r2
+            acc = dz[o + n + i]
+            for j in range(n):
+                acc += c_a21[i, j] * dz[o + j]
+            dz[o + n + i] = acc
+        t0, t1, t2, t3, t4 = dz[o + 5], dz[o + 6], dz[o + 7], dz[o + 8], dz[o + 9]  # in registers
+        for i in range(n):
+            b = s_inv[i, 0] * t0 + s_inv[i, 1] * t1 + s_inv[i, 2] * t2 + s_inv[i, 3] * t3 + s_inv[i, 4] * t4
+            dz[o + n + i] = b
+            dz[o + i] += c * b
     for i in range(nz):
         z[i] += dz[i]
         d[i] += dz[i]
@@ -195,10 +208,10 @@ def _newton_update(f, z, d, dz, psi, c, m_inv, weight, n_sens):
 
 
 @njit(cache=True, error_model="numpy")
-def _corrector(t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, omega, n_sens, work):
+def _corrector(t_new, z_pred, psi, c, newton, weight, tol, rate, p, lam, order, omega, n_sens, work):
     """The simultaneous corrector of the BDF equation d = c F(z_pred + d) - psi.
 
-    Newton's iteration with the matrix diag(I - c A, ..., I - c A, I), one inverted
+    Newton's iteration with the matrix diag(I - c A, ..., I - c A, I), one factored
     10 x 10 matrix for the state and every column of J (the terms dA/dx J are left out,
     which only slows convergence).  LSODE's test: converged when |dz| min(1, 1.5 rate)
     <= tol, with the rate estimate carried from step to step; diverged when |dz| doubles.
@@ -211,7 +224,7 @@ def _corrector(t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, o
     norm_old = 0.0
     for k in range(NEWTON_MAXITER):
         augmented_rhs_into(t_new, z, p, lam, order, omega, n_sens, f)
-        norm = _newton_update(f, z, d, dz, psi, c, m_inv, weight, n_sens)
+        norm = _newton_update(f, z, d, dz, psi, c, newton, weight, n_sens)
         if not math.isfinite(norm) or (k > 0 and norm > 2.0 * norm_old):
             return False, k + 1, d, rate
         if k > 0:
@@ -245,8 +258,8 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
     diffs[1] = h_abs * f0
     k_ord, n_equal, steps, j_out, jac_age = 1, 0, 0, 1, 0
     a = state_jacobian(z0[:N_STATE], control_vector(t, lam, order, omega), p)
-    m_inv = np.empty((N_STATE, N_STATE))
-    m_c = np.nan  # the c of m_inv
+    newton = np.empty((2, N_STATE // 2, N_STATE // 2))  # the factors of I - c A
+    m_c = np.nan  # the c of newton
     rate = 0.7  # LSODE's initial convergence rate estimate
     z_pred = np.empty(nz)
     work = np.empty((4, nz))  # the corrector's buffers
@@ -265,11 +278,11 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
         _predict(diffs, k_ord, z_pred, psi, atol, rtol, weight)
         c = h / ALPHA[k_ord]
         if c != m_c:
-            _newton_matrix(a, c, m_inv)
+            _newton_matrix(a, c, newton)
             m_c = c
         tol = 0.5 / ((k_ord + 2) * ERROR_CONST[k_ord])  # the corrector's share of the error test
         ok, n_iter, d, rate = _corrector(
-            t_new, z_pred, psi, c, m_inv, weight, tol, rate, p, lam, order, omega, n_sens, work
+            t_new, z_pred, psi, c, newton, weight, tol, rate, p, lam, order, omega, n_sens, work
         )
         n_rhs += n_iter
         if not ok:
@@ -317,27 +330,35 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
 
 @njit(cache=True, error_model="numpy")
 def _update_differences(diffs, k_ord, d):
-    """D[k+2] = d - D[k+1], D[k+1] = d, D[i] += D[i+1] for i = k..0 (scipy's BDF after a step)."""
-    for i in range(d.shape[0]):
+    """D[k+2] = d - D[k+1], D[k+1] = d, D[i] += D[i+1] for i = k..0 (scipy's BDF after a step).
+
+    Row by row, so that every inner loop runs along the components (contiguous).
+    """
+    nz = d.shape[0]
+    for i in range(nz):
         diffs[k_ord + 2, i] = d[i] - diffs[k_ord + 1, i]
         diffs[k_ord + 1, i] = d[i]
-        for k in range(k_ord, -1, -1):
+    for k in range(k_ord, -1, -1):
+        for i in range(nz):
             diffs[k, i] += diffs[k + 1, i]
 
 
 @njit(cache=True, error_model="numpy")
 def _predict(diffs, k_ord, z_pred, psi, atol, rtol, weight):
     """The predictor sum(D[0..k]), psi = sum(gamma_j D[j]) / alpha_k (scipy's BDF) and the
-    error weights 1 / (atol + rtol |z_pred|) of the step."""
+    error weights 1 / (atol + rtol |z_pred|) of the step; row by row, as above."""
     nz = z_pred.shape[0]
     for i in range(nz):
-        zp = diffs[0, i]
-        ps = 0.0
-        for k in range(1, k_ord + 1):
-            zp += diffs[k, i]
-            ps += GAMMA[k] * diffs[k, i]
-        z_pred[i] = zp
-        psi[i] = ps / ALPHA[k_ord]
+        z_pred[i] = diffs[0, i]
+        psi[i] = 0.0
+    for k in range(1, k_ord + 1):
+        gamma = GAMMA[k]
+        for i in range(nz):
+            z_pred[i] += diffs[k, i]
+            psi[i] += gamma * diffs[k, i]
+    alpha = ALPHA[k_ord]
+    for i in range(nz):
+        psi[i] /= alpha
     _weights(atol, rtol, z_pred, weight)
 
 
