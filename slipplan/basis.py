@@ -18,11 +18,20 @@ from slipplan.validation import InvalidValue, check
 
 @njit(cache=True)
 def fourier_row(t, order, omega, out):
-    """Fill out[:2*order+1] with P(t) = [1, sin wt, cos wt, ..., sin pwt, cos pwt]."""
+    """Fill out[:2*order+1] with P(t) = [1, sin wt, cos wt, ..., sin pwt, cos pwt].
+
+    sin kwt and cos kwt by the angle-addition recurrence from sin wt and cos wt (two
+    transcendental calls instead of 2p; the recurrence adds about k ulp).
+    """
     out[0] = 1.0
+    if order == 0:
+        return
+    s1, c1 = math.sin(omega * t), math.cos(omega * t)
+    sk, ck = s1, c1
     for k in range(1, order + 1):
-        out[2 * k - 1] = math.sin(k * omega * t)
-        out[2 * k] = math.cos(k * omega * t)
+        out[2 * k - 1] = sk
+        out[2 * k] = ck
+        sk, ck = sk * c1 + ck * s1, ck * c1 - sk * s1
 
 
 @njit(cache=True)

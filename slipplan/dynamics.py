@@ -77,9 +77,8 @@ def slip_forces_and_jacobian(x, p):
     # partials of v_CoG with respect to (x_dot, y_dot); zero at rest (Eq. 5 only)
     vx = xd / v_cog if v_cog > 0.0 else 0.0
     vy = yd / v_cog if v_cog > 0.0 else 0.0
-    fs = np.zeros(5)
-    dth = np.zeros(5)
-    dwd = np.zeros((5, 5))
+    rows = np.zeros((7, 5))  # one allocation for the three results (this runs at every right-hand side)
+    fs, dth, dwd = rows[0], rows[1], rows[2:]
     # partials of the local variables over (theta, xd, yd, w3d, w4d, w5d)
     g_lat = (forward, s, -c, 0.0, 0.0, 0.0)
     for i in range(2):
@@ -129,10 +128,11 @@ def acceleration_and_jacobian(x, u, p):
     fs[3] += u[0] / r
     fs[4] += u[1] / r
     for k in range(5):
-        fs[k] /= mdiag[k]
-        dth[k] /= mdiag[k]
+        inv_m = 1.0 / mdiag[k]
+        fs[k] *= inv_m
+        dth[k] *= inv_m
         for j in range(5):
-            dwd[k, j] /= mdiag[k]
+            dwd[k, j] *= inv_m
     return fs, dth, dwd
 
 

@@ -74,8 +74,9 @@ def friction_over_slip(s, v_cog, p, wheel=0):
             dg = -0.5 + x / 3.0 - x * x / 8.0
         else:
             one_minus_exp = -math.expm1(-x)
-            g = one_minus_exp / x
-            dg = (math.exp(-x) * x - one_minus_exp) / (x * x)
+            inv_x = 1.0 / x
+            g = one_minus_exp * inv_x
+            dg = ((1.0 - one_minus_exp) * x - one_minus_exp) * inv_x * inv_x  # 1 - (1 - e^-x): one exp
         h = c1 * c2 * g - c3
         dh = c1 * c2 * c2 * dg
         if p[P_TAIL] == TAIL_ZERO and h < 0.0:
@@ -134,44 +135,48 @@ def wheel_force(a_long, a_lat, v_roll, v_cog, p, wheel=0):
     s_f = -a_long  # grad (-1, 0, 0)
     s_r = -a_lat  # grad (0, -1, 0)
 
+    # reciprocals once: this runs at every right-hand side, and a division costs several products
     q = u_f * u_f + u_r * u_r + e2
+    inv_q = 1.0 / q
     q0, q1, q2 = 2.0 * u_f, 2.0 * u_r, 2.0 * u_f
     v_we = math.sqrt(q)
-    w0, w1, w2 = q0 / (2.0 * v_we), q1 / (2.0 * v_we), q2 / (2.0 * v_we)
+    inv_v = 1.0 / v_we
+    w0, w1, w2 = u_f * inv_v, u_r * inv_v, u_f * inv_v  # q_i / (2 v_We)
 
     prod = v_roll * u_f  # grad (v_roll, 0, u_f + v_roll)
     if prod > q:  # driving: d = v_R cos(alpha)
-        d = prod / v_we
-        r = prod / q
-        d0 = v_roll / v_we - r * w0
+        d = prod * inv_v
+        r = prod * inv_q
+        d0 = v_roll * inv_v - r * w0
         d1 = -r * w1
-        d2 = (u_f + v_roll) / v_we - r * w2
+        d2 = (u_f + v_roll) * inv_v - r * w2
     else:  # braking: d = v_W
         d = v_we
         d0, d1, d2 = w0, w1, w2
+    inv_d = 1.0 / d
 
     n = math.sqrt(s_f * s_f + s_r * s_r)
     if n > 0.0:
         n0, n1 = -s_f / n, -s_r / n
     else:
         n0, n1 = 0.0, 0.0
-    s = n / d
-    sd = s / d
-    s0, s1, s2 = n0 / d - sd * d0, n1 / d - sd * d1, -sd * d2
+    s = n * inv_d
+    sd = s * inv_d
+    s0, s1, s2 = n0 * inv_d - sd * d0, n1 * inv_d - sd * d1, -sd * d2
 
     h, hs, hv = friction_over_slip(s, v_cog, p, wheel)
     h0, h1, h2, h3 = hs * s0, hs * s1, hs * s2, hv
 
     c = u_f * s_f + u_r * s_r
     c0, c1, c2 = s_f - u_f, s_r - u_r, s_f
-    pf = (u_f * c + e2 * s_f) / q
-    pf0 = (c + u_f * c0 - e2) / q - pf * q0 / q
-    pf1 = (u_f * c1) / q - pf * q1 / q
-    pf2 = (c + u_f * c2) / q - pf * q2 / q
-    pr = u_r * c / q
-    pr0 = (u_r * c0) / q - pr * q0 / q
-    pr1 = (c + u_r * c1) / q - pr * q1 / q
-    pr2 = (u_r * c2) / q - pr * q2 / q
+    pf = (u_f * c + e2 * s_f) * inv_q
+    pf0 = (c + u_f * c0 - e2 - pf * q0) * inv_q
+    pf1 = (u_f * c1 - pf * q1) * inv_q
+    pf2 = (c + u_f * c2 - pf * q2) * inv_q
+    pr = u_r * c * inv_q
+    pr0 = (u_r * c0 - pr * q0) * inv_q
+    pr1 = (c + u_r * c1 - pr * q1) * inv_q
+    pr2 = (u_r * c2 - pr * q2) * inv_q
 
     kk = 1.0 - k
     mf = k * s_f + kk * pf
@@ -179,21 +184,22 @@ def wheel_force(a_long, a_lat, v_roll, v_cog, p, wheel=0):
     mr = k * s_r + kk * pr
     mr0, mr1, mr2 = kk * pr0, -k + kk * pr1, kk * pr2
 
-    a = load / d
+    a = load * inv_d
     fac = a * h
     f_f = fac * mf
     f_r = fac * mr
     # d(load h m / d) = load (h' m / d + h m' / d - h m d' / d^2)
+    hf, hr = h * mf * inv_d, h * mr * inv_d
     dff = (
-        a * (h0 * mf + h * mf0 - h * mf * d0 / d),
-        a * (h1 * mf + h * mf1 - h * mf * d1 / d),
-        a * (h2 * mf + h * mf2 - h * mf * d2 / d),
+        a * (h0 * mf + h * mf0 - hf * d0),
+        a * (h1 * mf + h * mf1 - hf * d1),
+        a * (h2 * mf + h * mf2 - hf * d2),
         a * h3 * mf,
     )
     dfr = (
-        a * (h0 * mr + h * mr0 - h * mr * d0 / d),
-        a * (h1 * mr + h * mr1 - h * mr * d1 / d),
-        a * (h2 * mr + h * mr2 - h * mr * d2 / d),
+        a * (h0 * mr + h * mr0 - hr * d0),
+        a * (h1 * mr + h * mr1 - hr * d1),
+        a * (h2 * mr + h * mr2 - hr * d2),
         a * h3 * mr,
     )
     return f_f, f_r, dff, dfr

@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from slipplan.basis import FourierBasis
@@ -25,6 +27,16 @@ def test_fourier_basis_is_orthogonal_on_the_horizon(order):
                 lambda t, i=i, j=j: basis.rows([t])[0, i] * basis.rows([t])[0, j], 0, 2.5, limit=200
             )[0]
     np.testing.assert_allclose(gram, basis.gram()[:b, :b], atol=1e-10)
+
+
+@given(st.integers(0, 20), st.floats(0.01, 1000.0), st.floats(0.0, 1.0))
+def test_the_fourier_row_recurrence_equals_sin_and_cos_of_k_omega_t_to_1e_13(order, horizon, fraction):
+    """The angle-addition recurrence of fourier_row against numpy's sin and cos, on all of [0, T]."""
+    basis = FourierBasis(order, horizon)
+    t = fraction * horizon
+    k = np.arange(1, order + 1) * basis.omega * t
+    expected = np.concatenate(([1.0], np.column_stack((np.sin(k), np.cos(k))).ravel()))
+    np.testing.assert_allclose(basis.rows([t])[0], expected, rtol=0, atol=1e-13)
 
 
 def test_controls_are_ps_times_lambda():

@@ -42,12 +42,12 @@ JACOBIAN_MAX_AGE = 20  # accepted steps between Jacobian evaluations (LSODE's ms
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def _group_rms(v, weight, lo, hi):
+def _group_mean_square(v, weight, lo, hi):
     total = 0.0
     for i in range(lo, hi):
         r = v[i] * weight[i]
         total += r * r
-    return math.sqrt(total / (hi - lo)) if hi > lo else 0.0
+    return total / (hi - lo) if hi > lo else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -56,12 +56,13 @@ def _norm(v, weight, n_sens):
 
     As CVODES combines the state's and the sensitivities' norms; one RMS over all of z
     would let the 4 integrals' errors hide among the 10 s + 14 other components.
+    (One square root, of the largest mean square: the same number, as sqrt is monotone.)
     """
     q = N_STATE + N_STATE * n_sens
-    m = _group_rms(v, weight, 0, N_STATE)
-    m = max(m, _group_rms(v, weight, N_STATE, q))
-    m = max(m, _group_rms(v, weight, q, q + N_INTEGRALS))
-    return max(m, _group_rms(v, weight, q + N_INTEGRALS, v.shape[0]))
+    m = _group_mean_square(v, weight, 0, N_STATE)
+    m = max(m, _group_mean_square(v, weight, N_STATE, q))
+    m = max(m, _group_mean_square(v, weight, q, q + N_INTEGRALS))
+    return math.sqrt(max(m, _group_mean_square(v, weight, q + N_INTEGRALS, v.shape[0])))
 
 
 @njit(cache=True, error_model="numpy")
