@@ -112,7 +112,7 @@ def held_job(timeout=120):
 def test_a_cancelled_cluster_job_is_reported_failed_and_a_rerun_completes(tmp_path):
     """One of the two run jobs is submitted held (sbatch --hold), so it is still queued when scancel
     reaches it however fast the other job runs: cancelling a job that may already have finished would
-    make the test depend on timing (the compiled integrator runs a ci job in about a second)."""
+    make the test depend on timing (with the compiled integrator a ci job ends within seconds of starting)."""
     work = workdir(tmp_path)
     args = ["--profile", str(REPO / "profiles/slurm"), *FAST_STATUS, "--config", "sweep=ci", "--"]
     target = "results/summary.parquet"
