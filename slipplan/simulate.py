@@ -222,16 +222,7 @@ def _refine_switches(backend, system: System, attempt: Attempt) -> Attempt:
     for wheel in (0, 1):
         for j in np.flatnonzero(drive[1:, wheel] != drive[:-1, wheel]):
             t0, t1 = t_grid[j], t_grid[j + 1]
-
-            def state_at(t, j=j, t0=t0, t1=t1):
-                if t <= t0 or t >= t1:
-                    return z[j] if t <= t0 else z[j + 1]
-                local = backend(system, z[j], np.array([t0, t]))
-                if local.status is not SimulationStatus.success:
-                    raise BudgetExceeded(local.status)
-                if time.perf_counter() > system.deadline:
-                    raise BudgetExceeded(SimulationStatus.time_limit)
-                return local.z[-1]
+            state_at = _local_states(backend, system, (t0, z[j]), (t1, z[j + 1]))
 
             def g_at(t, wheel=wheel, state_at=state_at):
                 return switching_function(state_at(t)[:N_STATE], p)[wheel]
@@ -248,6 +239,33 @@ def _refine_switches(backend, system: System, attempt: Attempt) -> Attempt:
     order = np.argsort(t_all, kind="stable")
     switches = sorted((float(f[0]), f[1], f[2]) for f in found)
     return Attempt(t_all[order], z_all[order], attempt.status, attempt.message, attempt.stats, switches)
+
+
+def _local_states(backend, system: System, start: tuple, end: tuple):
+    """x(t) on the bracket [start[0], end[0]] by local re-integration, for Brent's method.
+
+    Each state is integrated from the latest state already known before t (the bracket's start or
+    an earlier evaluation), so Brent's iterates, which close in on the switch, each integrate a
+    short stretch, and a hard stretch early in the bracket (a wheel's stick on ice,
+    docs/integrators.md) is integrated once rather than at every iterate.
+    """
+    (t0, z0), (t1, z1) = start, end
+    known = {t0: z0}
+
+    def state_at(t):
+        if t <= t0 or t >= t1:
+            return z0 if t <= t0 else z1
+        if t not in known:
+            t_from = max(tk for tk in known if tk < t)
+            local = backend(system, known[t_from], np.array([t_from, t]))
+            if local.status is not SimulationStatus.success:
+                raise BudgetExceeded(local.status)
+            if time.perf_counter() > system.deadline:
+                raise BudgetExceeded(SimulationStatus.time_limit)
+            known[t] = local.z[-1]
+        return known[t]
+
+    return state_at
 
 
 def _result(basis, lam, system, attempt, n_sens, method, fallback_from, wall) -> SimulationResult:
