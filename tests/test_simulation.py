@@ -1,12 +1,15 @@
 """The simulator: motion symmetries, the variational equation, integrator independence."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from slipplan.basis import FourierBasis
+from slipplan.integrators.base import Attempt
 from slipplan.model import SlipModel
 from slipplan.paper import PAPER_RUNS
-from slipplan.simulate import IntegratorOptions, SimulationStatus, simulate
+from slipplan.simulate import IntegratorOptions, SimulationStatus, _local_states, simulate
 from slipplan.surfaces import SURFACES
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
@@ -175,3 +178,20 @@ def test_refined_switch_times_match_event_location(surface):
     np.testing.assert_allclose(
         [s.time for s in refine.switches], [s.time for s in events.switches], atol=1e-6
     )
+
+
+def test_each_brent_iterate_integrates_from_the_latest_state_known_before_it():
+    """Switch refinement: each local state starts at the bracket's start or at an earlier iterate."""
+    calls = []
+
+    def clock(system, z0, t_out):  # dz/dt = 1: the state is the time
+        calls.append((float(t_out[0]), float(t_out[-1])))
+        z = np.array([z0, z0 + t_out[-1] - t_out[0]])
+        return Attempt(t_out, z, SimulationStatus.success, "")
+
+    state_at = _local_states(
+        clock, SimpleNamespace(deadline=np.inf), (1.0, np.array([1.0])), (2.0, np.array([2.0]))
+    )
+    for t in (1.5, 1.25, 1.75, 1.6, 1.6, 2.0, 1.0):
+        np.testing.assert_allclose(state_at(t), [t], rtol=1e-15)
+    assert calls == [(1.0, 1.5), (1.0, 1.25), (1.5, 1.75), (1.5, 1.6)]  # 1.6 twice: one call; ends: none
