@@ -28,12 +28,11 @@ from slipplan.basis import FourierBasis
 from slipplan.dynamics import N_STATE, switching_function, wheel_slips
 from slipplan.integrators import METHODS as BACKENDS
 from slipplan.integrators import radau
-from slipplan.integrators.base import Attempt, BudgetExceeded, SimulationStatus, System
+from slipplan.integrators.base import MODES, Attempt, BudgetExceeded, SimulationStatus, System
 from slipplan.model import SlipModel
 from slipplan.sensitivity import INTEGRAL_NAMES, N_INTEGRALS, augmented_size
 from slipplan.validation import LIMITS, InvalidValue, check
 
-MODES = radau.MODES
 METHODS = tuple(BACKENDS)
 #: The sensitivity columns J and the slip task's gradient start at exactly 0; an absolute
 #: tolerance of atol on them kept LSODA in its Adams mode for 200,000 steps inside the

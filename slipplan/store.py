@@ -21,6 +21,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from slipplan.atomic import write_atomic
+from slipplan.integrators.base import MODES as WHEEL_MODES
 from slipplan.planner import PlanResult
 from slipplan.sensitivity import INTEGRAL_NAMES
 
@@ -36,7 +37,7 @@ PACKAGES = (
     "matplotlib",
 )
 PROVENANCE_KEY = b"slipplan"
-MODES = pd.CategoricalDtype(["braking", "driving"])
+MODES = pd.CategoricalDtype(list(WHEEL_MODES))
 TRAJECTORY_COLUMNS = (
     "run_id t x y theta phi1 phi2 dx dy dtheta dphi1 dphi2 u1 u2 s_L1 s_L2 s_S1 s_S2 mode1 mode2 v "
     "energy_cum slip_cum".split()

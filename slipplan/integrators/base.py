@@ -7,6 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+#: The wheel modes of Table 1, in the order of the switching function's sign (<= 0, > 0).
+MODES = ("braking", "driving")
+
 
 class SimulationStatus(enum.Enum):
     """Outcome of one simulation; each value is its message."""
@@ -47,7 +50,7 @@ class Attempt:
     status: SimulationStatus
     message: str
     stats: tuple[int, int, int] = (0, 0, 0)  # steps, rhs calls, Jacobian calls
-    switches: list = field(default_factory=list)  # (time, wheel, new mode) of each located switch
+    switches: list = field(default_factory=list)  # (time, wheel, new mode of MODES) of each located switch
 
 
 class BudgetExceeded(Exception):

@@ -12,10 +12,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from slipplan.dynamics import N_STATE, switching_function
-from slipplan.integrators.base import Attempt, BudgetExceeded, SimulationStatus, System
+from slipplan.integrators.base import MODES, Attempt, BudgetExceeded, SimulationStatus, System
 from slipplan.sensitivity import augmented_jacobian_dense, augmented_rhs
-
-MODES = ("braking", "driving")
 
 
 def integrate(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool = False) -> Attempt:
