@@ -361,9 +361,10 @@ def test_a_failure_in_the_secondary_phase_keeps_converged_and_names_the_phase():
 
 
 def test_a_run_that_exhausts_its_time_budget_ends_with_its_own_status():
+    """A budget of 5 ms: the run's 19 iterations take ~50 ms with BDF, so the old 0.05 s now fits them."""
     problem, _ = planning_problem("table3_1a_energy")
     start = time.perf_counter()
-    res = plan(problem, PlannerOptions(decay=(0.5, 0.01), max_wall_s=0.05), n_output=11)
+    res = plan(problem, PlannerOptions(decay=(0.5, 0.01), max_wall_s=0.005), n_output=11)
     assert res.status is Status.time_limit and "max_run_s" in res.message
     assert time.perf_counter() - start < 10
 
