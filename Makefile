@@ -11,7 +11,7 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -r requirements.lock
 	$(BIN)/pip install --quiet --no-deps -e .
-	$(BIN)/python -m slipplan.demo  # compiles the numba kernels into their on-disk cache (~20 s, once)
+	$(BIN)/python -m slipplan.app.demo  # compiles the numba kernels into their on-disk cache (~20 s, once)
 	touch $(STAMP)
 
 install: $(STAMP)

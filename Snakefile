@@ -6,8 +6,8 @@ from pathlib import Path
 import sys
 
 from slipplan.figures.paper import FIGURE_RUNS
-from slipplan.store import RUN_FILES  # what a complete run directory holds
-from slipplan.workflow import balanced_chunks, override_value, sweep_index
+from slipplan.app.store import RUN_FILES  # what a complete run directory holds
+from slipplan.app.workflow import balanced_chunks, override_value, sweep_index
 
 BIN = os.path.dirname(sys.executable)  # the environment snakemake runs in holds the slipplan commands
 SWEEP = config.get("sweep", "paper")  # conf/sweep/<SWEEP>.yaml; "ci" is a two-run test workflow

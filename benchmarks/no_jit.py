@@ -8,10 +8,10 @@ import time
 
 import numpy as np
 
-from slipplan.basis import FourierBasis
-from slipplan.model import SlipModel
-from slipplan.paper import PAPER_RUNS
-from slipplan.simulate import simulate
+from slipplan.analysis.paper import PAPER_RUNS
+from slipplan.model.basis import FourierBasis
+from slipplan.model.params import SlipModel
+from slipplan.simulation.simulate import simulate
 
 run = PAPER_RUNS["fig3"]
 basis = FourierBasis(run.order, run.horizon)

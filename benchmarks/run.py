@@ -16,11 +16,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from slipplan.config import to_run_spec
-from slipplan.paper import PAPER_RUNS, planning_problem
-from slipplan.planner import plan
-from slipplan.simulate import IntegratorOptions, simulate
-from slipplan.workflow import compose_run
+from slipplan.analysis.paper import PAPER_RUNS, planning_problem
+from slipplan.app.config import to_run_spec
+from slipplan.app.workflow import compose_run
+from slipplan.planning.plan import plan
+from slipplan.simulation.simulate import IntegratorOptions, simulate
 
 REPEATS = int(os.environ.get("SLIPPLAN_BENCH_REPEATS", "7"))
 
@@ -59,8 +59,8 @@ def paired_median_times(new, old, repeats=REPEATS) -> tuple[float, float, float]
 def cold_process_s(cache_dir: str | None) -> float:
     """Wall time of a new process that imports slipplan and runs one augmented simulation."""
     code = (
-        "import numpy as np;from slipplan.basis import FourierBasis;from slipplan.model import SlipModel;"
-        "from slipplan.simulate import simulate;from slipplan.paper import PAPER_RUNS;r=PAPER_RUNS['fig3'];"
+        "import numpy as np;from slipplan.model.basis import FourierBasis;from slipplan.model.params import SlipModel;"
+        "from slipplan.simulation.simulate import simulate;from slipplan.analysis.paper import PAPER_RUNS;r=PAPER_RUNS['fig3'];"
         "b=FourierBasis(r.order,r.horizon);simulate(SlipModel(),b,b.repeat(r.lambda0_per_wheel),np.array(r.x0))"
     )
     env = dict(os.environ)

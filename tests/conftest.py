@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from slipplan.model import SlipModel
-from slipplan.surfaces import SURFACES
+from slipplan.model.params import SlipModel
+from slipplan.model.surfaces import SURFACES
 
 ALL_SURFACES = tuple(SURFACES)
 

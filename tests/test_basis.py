@@ -4,7 +4,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from slipplan.basis import FourierBasis
+from slipplan.model.basis import FourierBasis
 
 
 @pytest.mark.parametrize("order", [0, 1, 2, 3, 5])

@@ -6,16 +6,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from slipplan.calibration import CASES, SETTING, calibration_table, choose_setting, scores
-from slipplan.config import to_run_spec
-from slipplan.dynamics import slip_forces_and_jacobian
-from slipplan.model import SlipModel
-from slipplan.paper import TABLE3
-from slipplan.planner import plan
-from slipplan.sensitivity import INTEGRAL_NAMES
-from slipplan.store import write_run
-from slipplan.surfaces import SURFACES
-from slipplan.workflow import compose_run, override_value, sweep_overrides, validate_jobs
+from slipplan.analysis.calibration import CASES, SETTING, calibration_table, choose_setting, scores
+from slipplan.analysis.paper import TABLE3
+from slipplan.app.config import to_run_spec
+from slipplan.app.store import write_run
+from slipplan.app.workflow import compose_run, override_value, sweep_overrides, validate_jobs
+from slipplan.model.dynamics import slip_forces_and_jacobian
+from slipplan.model.params import SlipModel
+from slipplan.model.surfaces import SURFACES
+from slipplan.planning.plan import plan
+from slipplan.simulation.augmented import INTEGRAL_NAMES
 from tests.conftest import random_states
 
 

@@ -7,9 +7,9 @@ import pytest
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
-from slipplan.config import ConfigError, run_id, to_run_spec
-from slipplan.paper import PAPER_RUNS
-from slipplan.workflow import CONF_DIR, compose_run, override_value, sweep_overrides
+from slipplan.analysis.paper import PAPER_RUNS
+from slipplan.app.config import ConfigError, run_id, to_run_spec
+from slipplan.app.workflow import CONF_DIR, compose_run, override_value, sweep_overrides
 
 EXPERIMENTS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
 

@@ -17,13 +17,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from slipplan.config import ConfigError, to_run_spec
-from slipplan.paper import planning_problem
-from slipplan.planner import PlannerOptions, PlanningProblem, Status, plan
-from slipplan.simulate import IntegratorOptions, SimulationStatus, simulate
-from slipplan.store import stored_run_is_complete, summary_frame, write_run
+from slipplan.analysis.paper import planning_problem
+from slipplan.app.config import ConfigError, to_run_spec
+from slipplan.app.store import stored_run_is_complete, summary_frame, write_run
+from slipplan.app.workflow import compose_run, validate_jobs
+from slipplan.planning.plan import PlannerOptions, PlanningProblem, Status, plan
+from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, simulate
 from slipplan.validation import LIMITS, InvalidValue
-from slipplan.workflow import compose_run, validate_jobs
 
 BIN = Path(sys.executable).parent
 #: Scalar keys of the schema with a range in LIMITS (vector keys are drawn below).
@@ -372,7 +372,7 @@ def test_a_run_that_exhausts_its_time_budget_ends_with_its_own_status():
 def test_every_fallback_is_logged_and_counted(caplog):
     problem, opts = planning_problem("fig3")
     options = PlannerOptions(decay=opts.decay, max_iter=1, integrator=IntegratorOptions(max_steps=300))
-    with caplog.at_level("WARNING", logger="slipplan.planner"):
+    with caplog.at_level("WARNING", logger="slipplan.planning.plan"):
         res = plan(problem, options, n_output=0)
     assert res.n_fallbacks >= 1 and res.max_simulation_s > 0
     default = IntegratorOptions().method
@@ -391,7 +391,7 @@ def test_a_truncated_run_file_marks_the_run_incomplete(tmp_path):
 
 
 def test_a_truncated_sweep_index_is_recomputed(tmp_path, monkeypatch):
-    import slipplan.workflow as wf
+    import slipplan.app.workflow as wf
 
     monkeypatch.setattr(wf, "INDEX_DIR", tmp_path)
     wf.sweep_index.cache_clear()

@@ -7,13 +7,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from slipplan.integrators import METHODS, bdf
-from slipplan.model import SlipModel
-from slipplan.paper import planning_problem
-from slipplan.planner import plan
-from slipplan.sensitivity import augmented_size
-from slipplan.simulate import IntegratorOptions, SimulationStatus, simulate
-from slipplan.surfaces import SURFACES
+from slipplan.analysis.paper import planning_problem
+from slipplan.model.params import SlipModel
+from slipplan.model.surfaces import SURFACES
+from slipplan.planning.plan import plan
+from slipplan.simulation.augmented import augmented_size
+from slipplan.simulation.integrators import METHODS, bdf
+from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, simulate
 
 FIG3, FIG3_OPTIONS = planning_problem("fig3")
 REFERENCE = IntegratorOptions(method="Radau", rtol=1e-10, atol=1e-12)

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from slipplan.config import ConfigError, to_run_spec
-from slipplan.planner import Status, endpoint_map, plan
-from slipplan.simulate import IntegratorOptions, simulate
-from slipplan.workflow import compose_run, validate_jobs
+from slipplan.app.config import ConfigError, to_run_spec
+from slipplan.app.workflow import compose_run, validate_jobs
+from slipplan.planning.plan import Status, endpoint_map, plan
+from slipplan.simulation.simulate import IntegratorOptions, simulate
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
 

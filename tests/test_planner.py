@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from slipplan.basis import FourierBasis
-from slipplan.objectives import EnergyTask, SlipTask
-from slipplan.paper import PAPER_RUNS, TABLE3, planning_problem
-from slipplan.planner import PlannerOptions, PlanningProblem, Status, endpoint_map, plan
-from slipplan.simulate import IntegratorOptions
+from slipplan.analysis.paper import PAPER_RUNS, TABLE3, planning_problem
+from slipplan.model.basis import FourierBasis
+from slipplan.planning.objectives import EnergyTask, SlipTask
+from slipplan.planning.plan import PlannerOptions, PlanningProblem, Status, endpoint_map, plan
+from slipplan.simulation.simulate import IntegratorOptions
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
 
@@ -137,6 +137,6 @@ def test_table3_rows_without_secondary_task_match_the_paper(name):
 
 def test_a_secondary_task_with_zero_decay_rate_is_reported_not_silently_dropped(caplog):
     problem, _ = paper_problem("table3_2b_slip")
-    with caplog.at_level("WARNING", logger="slipplan.planner"):
+    with caplog.at_level("WARNING", logger="slipplan.planning.plan"):
         res = plan(problem, PlannerOptions(decay=(0.5, 0.0), max_iter=1))
     assert "ignored" in caplog.text and res.iterations >= 1

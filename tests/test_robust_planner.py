@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from slipplan.config import ConfigError, to_run_spec
-from slipplan.paper import PAPER_RUNS, planning_problem
-from slipplan.planner import PlannerOptions, Status, plan
-from slipplan.reachability import max_acceleration, reach_in_time
-from slipplan.workflow import compose_run, validate_jobs
+from slipplan.analysis.paper import PAPER_RUNS, planning_problem
+from slipplan.app.config import ConfigError, to_run_spec
+from slipplan.app.workflow import compose_run, validate_jobs
+from slipplan.planning.plan import PlannerOptions, Status, plan
+from slipplan.planning.reachability import max_acceleration, reach_in_time
 
 
 def ice_spec(*overrides, method="robust"):

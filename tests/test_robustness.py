@@ -6,16 +6,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from slipplan.aggregate import robustness_table
-from slipplan.config import to_run_spec
-from slipplan.model import SlipModel
-from slipplan.paper import planning_problem
-from slipplan.planner import plan
-from slipplan.robustness import PERTURBATIONS, execute, perturbed_model
-from slipplan.simulate import simulate
-from slipplan.store import write_run
-from slipplan.surfaces import SURFACES
-from slipplan.workflow import compose_run
+from slipplan.analysis.paper import planning_problem
+from slipplan.analysis.robustness import PERTURBATIONS, execute, perturbed_model
+from slipplan.app.aggregate import robustness_table
+from slipplan.app.config import to_run_spec
+from slipplan.app.store import write_run
+from slipplan.app.workflow import compose_run
+from slipplan.model.params import SlipModel
+from slipplan.model.surfaces import SURFACES
+from slipplan.planning.plan import plan
+from slipplan.simulation.simulate import simulate
 
 
 @pytest.fixture(scope="module")

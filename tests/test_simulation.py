@@ -5,12 +5,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from slipplan.basis import FourierBasis
-from slipplan.integrators.base import Attempt
-from slipplan.model import SlipModel
-from slipplan.paper import PAPER_RUNS
-from slipplan.simulate import IntegratorOptions, SimulationStatus, _local_states, simulate
-from slipplan.surfaces import SURFACES
+from slipplan.analysis.paper import PAPER_RUNS
+from slipplan.model.basis import FourierBasis
+from slipplan.model.params import SlipModel
+from slipplan.model.surfaces import SURFACES
+from slipplan.simulation.integrators.base import Attempt
+from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, _local_states, simulate
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
 FIG3 = PAPER_RUNS["fig3"]
@@ -120,7 +120,7 @@ def test_energy_integral_equals_the_fourier_quadratic_form():
 def test_motion_integrals_match_quadrature_of_the_trajectory():
     from scipy.integrate import simpson
 
-    from slipplan.dynamics import state_derivative
+    from slipplan.model.dynamics import state_derivative
 
     model, basis, lam, x0 = fig3_setup("snow")
     res = simulate(model, basis, lam, x0, n_output=4001, sensitivity=False)

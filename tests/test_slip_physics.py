@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from slipplan.dynamics import slip_forces_and_jacobian, wheel_slips
-from slipplan.model import SlipModel
-from slipplan.slip import friction_over_slip, wheel_force, wheel_slip
+from slipplan.model.dynamics import slip_forces_and_jacobian, wheel_slips
+from slipplan.model.params import SlipModel
+from slipplan.model.slip import friction_over_slip, wheel_force, wheel_slip
 from tests.conftest import random_states
 
 N_STATES = 10_000
@@ -117,10 +117,10 @@ def test_friction_derivative_matches_finite_differences(surface_model):
 
 def test_less_friction_more_slip():
     """The same torques give larger slip on snow and ice than on dry asphalt."""
-    from slipplan.basis import FourierBasis
-    from slipplan.paper import PAPER_RUNS
-    from slipplan.simulate import simulate
-    from slipplan.surfaces import SURFACES
+    from slipplan.analysis.paper import PAPER_RUNS
+    from slipplan.model.basis import FourierBasis
+    from slipplan.model.surfaces import SURFACES
+    from slipplan.simulation.simulate import simulate
 
     run = PAPER_RUNS["fig3"]
     basis = FourierBasis(run.order, run.horizon)
@@ -142,7 +142,7 @@ def test_slips_at_rest_are_finite():
 
 def test_slips_follow_table1_written_with_the_slip_angle(surface_model):
     """Independent check of the unified formula: Table 1 branch by branch, with alpha from Sect. 4's atan2."""
-    from slipplan.dynamics import contact_point_velocities, lateral_slip_angles
+    from slipplan.model.dynamics import contact_point_velocities, lateral_slip_angles
 
     p = surface_model.pack()
     xs = random_states(np.random.default_rng(11), 3000, surface_model.robot.half_axle)

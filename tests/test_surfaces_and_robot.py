@@ -2,9 +2,9 @@ import math
 
 import pytest
 
-from slipplan.model import SlipModel
-from slipplan.robot import PIONEER_2DX
-from slipplan.surfaces import SURFACES, get_surface
+from slipplan.model.params import SlipModel
+from slipplan.model.robot import PIONEER_2DX
+from slipplan.model.surfaces import SURFACES, get_surface
 
 
 def test_table2_has_seven_surfaces_with_printed_values():

@@ -2,10 +2,10 @@
 
 import pytest
 
-from slipplan.config import to_run_spec
-from slipplan.paper import PAPER_RUNS
-from slipplan.planner import plan
-from slipplan.workflow import compose_run
+from slipplan.analysis.paper import PAPER_RUNS
+from slipplan.app.config import to_run_spec
+from slipplan.app.workflow import compose_run
+from slipplan.planning.plan import plan
 
 INTEGRALS = ("energy_int", "slip_int", "motion_int", "smooth_int")
 

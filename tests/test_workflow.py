@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from slipplan.app.workflow import sweep_index
 from slipplan.figures.paper import FIGURE_RUNS
-from slipplan.workflow import sweep_index
 
 REPO = Path(__file__).resolve().parent.parent
 SNAKEMAKE = Path(sys.executable).parent / "snakemake"

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pandas as pd
 
-from slipplan.calibration import CASES
+from slipplan.analysis.calibration import CASES
+from slipplan.analysis.table3 import LABELS
 from slipplan.figures.style import caption, new_figure, save
-from slipplan.sensitivity import INTEGRAL_NAMES
-from slipplan.table3 import LABELS
+from slipplan.simulation.augmented import INTEGRAL_NAMES
 
 TAIL_STYLE = {"saturate": "-", "zero": "--", "literal": ":"}
 C4_COLOR = {0.0: "tab:blue", 0.02: "tab:orange", 0.04: "tab:green"}

@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.colors import LogNorm
 
+from slipplan.analysis.robustness import PERTURBATIONS
 from slipplan.figures.style import caption, new_figure, save
-from slipplan.robustness import PERTURBATIONS
-from slipplan.surfaces import SURFACES
+from slipplan.model.surfaces import SURFACES
 
 
 def _heatmap(ax, grid: pd.DataFrame, norm, title: str):

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 
 from slipplan.figures.style import caption, new_figure, save
-from slipplan.surfaces import SURFACES
+from slipplan.model.surfaces import SURFACES
 
 PANELS = (  # one line per (objective, order), medians over converged runs
     ("energy_int", "1/2 int u^T u [N^2 m^2 s]", True),

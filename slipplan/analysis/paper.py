@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from slipplan.robot import PIONEER_2DX
+from slipplan.model.robot import PIONEER_2DX
 
 L = PIONEER_2DX.half_axle
 
@@ -92,11 +92,11 @@ def planning_problem(name: str, **model_options):
     """The paper's run ``name`` as a (PlanningProblem, PlannerOptions) pair, stop rule ``first``."""
     import numpy as np
 
-    from slipplan.basis import FourierBasis
-    from slipplan.model import SlipModel
-    from slipplan.objectives import make_task
-    from slipplan.planner import PlannerOptions, PlanningProblem
-    from slipplan.surfaces import SURFACES
+    from slipplan.model.basis import FourierBasis
+    from slipplan.model.params import SlipModel
+    from slipplan.model.surfaces import SURFACES
+    from slipplan.planning.objectives import make_task
+    from slipplan.planning.plan import PlannerOptions, PlanningProblem
 
     run = PAPER_RUNS[name]
     basis = FourierBasis(run.order, run.horizon)

@@ -20,8 +20,8 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from slipplan.config import ConfigError, RunSpec, register_configs, to_run_spec
-from slipplan.workflow import CONF_DIR
+from slipplan.app.config import ConfigError, RunSpec, register_configs, to_run_spec
+from slipplan.app.workflow import CONF_DIR
 
 log = logging.getLogger("slipplan")
 CONFIG_ERROR_EXIT = 2
@@ -31,8 +31,8 @@ NO_RUN_FLAGS = ("help", "hydra_help", "version", "cfg", "info", "shell_completio
 
 def execute(spec: RunSpec, root: Path) -> Path:
     """Plan one run and store it under ``root/run_id``."""
-    from slipplan.planner import plan
-    from slipplan.store import write_run
+    from slipplan.app.store import write_run
+    from slipplan.planning.plan import plan
 
     log.info("run %s: %s on %s, objective %s", spec.run_id, spec.scenario, spec.surface, spec.objective)
     result = plan(spec.problem, spec.options, n_output=spec.n_output)
@@ -69,7 +69,7 @@ def _preflight(argv: list[str]) -> None:
     """Validate every job of this command line (exit 2 on the first bad one) before Hydra runs any."""
     from hydra._internal.utils import get_args_parser
 
-    from slipplan.workflow import release_hydra, validate_jobs
+    from slipplan.app.workflow import release_hydra, validate_jobs
 
     args, _ = get_args_parser().parse_known_args(argv)
     if any(getattr(args, flag, None) for flag in NO_RUN_FLAGS):
@@ -96,8 +96,8 @@ def main() -> None:
 
 def batch_main(argv: list[str] | None = None) -> None:
     """Run several runs of a sweep config in one process (a chunk, or the runs at --indices)."""
-    from slipplan.store import stored_run_is_complete
-    from slipplan.workflow import compose_run, sweep_overrides
+    from slipplan.app.store import stored_run_is_complete
+    from slipplan.app.workflow import compose_run, sweep_overrides
 
     ap = argparse.ArgumentParser(prog="slipplan-batch", description=batch_main.__doc__)
     ap.add_argument("--sweep", required=True, help="a config of conf/sweep/, e.g. study")
@@ -131,8 +131,8 @@ def batch_main(argv: list[str] | None = None) -> None:
             execute(spec, root)
         done.append(str(root / spec.run_id / "summary.parquet"))
     if args.summary_out:
-        from slipplan.aggregate import combine, inputs_provenance
-        from slipplan.store import write_parquet
+        from slipplan.app.aggregate import combine, inputs_provenance
+        from slipplan.app.store import write_parquet
 
         write_parquet(combine(done), Path(args.summary_out), inputs_provenance(done))
 

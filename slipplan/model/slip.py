@@ -28,7 +28,7 @@ import math
 
 from numba import njit
 
-from slipplan.model import (
+from slipplan.model.params import (
     P_C1,
     P_C2,
     P_C3,

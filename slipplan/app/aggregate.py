@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from slipplan.atomic import write_atomic
-from slipplan.store import provenance, read_provenance, write_parquet
-from slipplan.table3 import comparison, to_markdown
+from slipplan.analysis.table3 import comparison, to_markdown
+from slipplan.app.atomic import write_atomic
+from slipplan.app.store import provenance, read_provenance, write_parquet
 
 
 def combine(paths: list[str]) -> pd.DataFrame:
@@ -30,11 +30,11 @@ def inputs_provenance(inputs: list[str]) -> dict:
 
 
 def robustness_table(run_dirs: list[str]) -> pd.DataFrame:
-    """One row per stored plan x executed surface or perturbation (slipplan.robustness)."""
+    """One row per stored plan x executed surface or perturbation (slipplan.analysis.robustness)."""
     from omegaconf import OmegaConf
 
-    from slipplan.config import to_run_spec
-    from slipplan.robustness import robustness_rows
+    from slipplan.analysis.robustness import robustness_rows
+    from slipplan.app.config import to_run_spec
 
     rows = []
     for run_dir in map(Path, run_dirs):
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> None:
     r.add_argument("runs", nargs="+", help="run directories (config.yaml + summary.parquet)")
     args = ap.parse_args(argv)
     if args.cmd == "calibration":
-        from slipplan.calibration import calibration_table, scores
+        from slipplan.analysis.calibration import calibration_table, scores
 
         table = calibration_table(combine(args.inputs))
         prefix = Path(args.out_prefix)

@@ -20,10 +20,10 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from slipplan.atomic import write_atomic
-from slipplan.integrators.base import MODES as WHEEL_MODES
-from slipplan.planner import PlanResult
-from slipplan.sensitivity import INTEGRAL_NAMES
+from slipplan.app.atomic import write_atomic
+from slipplan.planning.plan import PlanResult
+from slipplan.simulation.augmented import INTEGRAL_NAMES
+from slipplan.simulation.integrators.base import MODES as WHEEL_MODES
 
 PACKAGES = (
     "slipplan",
@@ -49,14 +49,14 @@ ITERATION_COLUMNS = (
 
 def git_commit() -> str:
     """HEAD of the checkout this package lives in, '+dirty' if it has changes; 'unknown' outside git."""
-    here = Path(__file__).resolve().parent
+    repo = Path(__file__).resolve().parents[2]
     try:
         head = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True
+            ["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True, check=True
         )
         dirty = subprocess.run(
             ["git", "status", "--porcelain", "--", "slipplan", "conf"],
-            cwd=here.parent,
+            cwd=repo,
             capture_output=True,
             text=True,
             check=True,
@@ -129,7 +129,7 @@ def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_ra
 
 
 def iterations_frame(run_id: str, result: PlanResult) -> pd.DataFrame:
-    """One row per simulation of the run (:class:`~slipplan.planner.Iteration`)."""
+    """One row per simulation of the run (:class:`~slipplan.planning.plan.Iteration`)."""
     df = pd.DataFrame([dataclasses.asdict(it) for it in result.log], columns=ITERATION_COLUMNS[1:])
     df.insert(0, "run_id", run_id)
     return df.astype({"run_id": "string", "k": "int64", "n_steps": "int64", "accepted": "bool"})

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from slipplan.model import SlipModel
+from slipplan.model.params import SlipModel
 
 
 def max_acceleration(model: SlipModel) -> float:

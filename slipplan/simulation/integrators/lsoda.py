@@ -14,8 +14,8 @@ import warnings
 import numpy as np
 from scipy.integrate import odeint
 
-from slipplan.integrators.base import Attempt, SimulationStatus, System
-from slipplan.sensitivity import BAND, augmented_jacobian_banded, augmented_rhs
+from slipplan.simulation.augmented import BAND, augmented_jacobian_banded, augmented_rhs
+from slipplan.simulation.integrators.base import Attempt, SimulationStatus, System
 
 #: LSODA's first steps [s], tried in turn after a stall (0: LSODA's own guess, sized by the first output
 #: time); each attempt but the last gets STALL_BUDGET of max_steps (a dense run needs < 5,000 steps).

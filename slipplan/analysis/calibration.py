@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from slipplan.paper import TABLE3
-from slipplan.sensitivity import INTEGRAL_NAMES
+from slipplan.analysis.paper import TABLE3
+from slipplan.simulation.augmented import INTEGRAL_NAMES
 
 SETTING = ["lateral_attenuation", "c4", "friction_tail"]
 CASES = ["table3_1a", "table3_1b", "table3_2a", "table3_2b"]

@@ -1,12 +1,12 @@
-"""Our Table 3 rows beside the paper's (Table 3 of Zadarnowska 2016, values in slipplan.paper)."""
+"""Our Table 3 rows beside the paper's (Table 3 of Zadarnowska 2016, values in slipplan.analysis.paper)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from slipplan.paper import TABLE3
-from slipplan.sensitivity import INTEGRAL_NAMES
+from slipplan.analysis.paper import TABLE3
+from slipplan.simulation.augmented import INTEGRAL_NAMES
 
 LABELS = {
     "energy_int": "1/2 int u^T u",

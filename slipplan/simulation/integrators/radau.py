@@ -11,9 +11,9 @@ import warnings
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from slipplan.dynamics import N_STATE, switching_function
-from slipplan.integrators.base import MODES, Attempt, BudgetExceeded, SimulationStatus, System
-from slipplan.sensitivity import augmented_jacobian_dense, augmented_rhs
+from slipplan.model.dynamics import N_STATE, switching_function
+from slipplan.simulation.augmented import augmented_jacobian_dense, augmented_rhs
+from slipplan.simulation.integrators.base import MODES, Attempt, BudgetExceeded, SimulationStatus, System
 
 
 def integrate(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool = False) -> Attempt:

@@ -1,14 +1,14 @@
-"""Simulate the Fig. 3 problem at the paper's lambda_0 and print the result (``python -m slipplan.demo``)."""
+"""Simulate the Fig. 3 problem at the paper's lambda_0 and print the result (``python -m slipplan.app.demo``)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from slipplan.basis import FourierBasis
-from slipplan.model import SlipModel
-from slipplan.paper import PAPER_RUNS
-from slipplan.simulate import simulate
-from slipplan.surfaces import SURFACES
+from slipplan.analysis.paper import PAPER_RUNS
+from slipplan.model.basis import FourierBasis
+from slipplan.model.params import SlipModel
+from slipplan.model.surfaces import SURFACES
+from slipplan.simulation.simulate import simulate
 
 
 def main() -> None:

@@ -19,16 +19,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from slipplan.basis import FourierBasis
-from slipplan.dynamics import output, output_matrix
-from slipplan.model import SlipModel
-from slipplan.objectives import SecondaryTask
-from slipplan.optimal import EvaluationFailed, minimise_on_target
-from slipplan.reachability import out_of_reach
-from slipplan.simulate import IntegratorOptions, SimulationResult, simulate
+from slipplan.model.basis import FourierBasis
+from slipplan.model.dynamics import output, output_matrix
+from slipplan.model.params import SlipModel
+from slipplan.planning.methods.optimal import EvaluationFailed, minimise_on_target
+from slipplan.planning.objectives import SecondaryTask
+from slipplan.planning.reachability import out_of_reach
+from slipplan.simulation.simulate import IntegratorOptions, SimulationResult, simulate
 from slipplan.validation import InvalidValue, check, check_each, require
 
-log = logging.getLogger("slipplan.planner")
+log = logging.getLogger("slipplan.planning.plan")
 
 STOP_RULES = ("first", "secondary")
 METHODS = ("ecsa", "robust", "optimal")
@@ -72,7 +72,7 @@ class PlannerOptions:
         ends ``infeasible``.  The secondary task's step goes through the damped
         null-space projector I - 0J^T (0G + mu I)^-1 0J and is dropped from a
         rejected trial first.  "optimal" minimises the secondary objective subject
-        to y(T) = y_d (:mod:`slipplan.optimal`), warm-started from this config's
+        to y(T) = y_d (:mod:`slipplan.planning.methods.optimal`), warm-started from this config's
         ECSA plan under stop_rule "first" (robust's if ECSA fails); it converges
         when a re-simulation meets ``tol`` and the optimizer's optimality measure
         is at most ``optimality_tol`` times the objective's gradient (inf-norm)

@@ -7,7 +7,7 @@ State x = (w, w_dot) in R^10, w = (x, y, l theta, r phi1, r phi2), theta = w3 / 
 
 with A_S = (sin th, -cos th, 0, 0, 0) the lateral row and A_iL =
 (cos th, sin th, +-1, -delta_i1, -delta_i2) the longitudinal rows of Eq. 48.
-The four modes of Table 1 are selected inside :func:`slipplan.slip.wheel_force`.
+The four modes of Table 1 are selected inside :func:`slipplan.model.slip.wheel_force`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from slipplan.model import (
+from slipplan.model.params import (
     P_EPS,
     P_HALF_AXLE,
     P_INERTIA,
@@ -25,7 +25,7 @@ from slipplan.model import (
     P_RADIUS,
     P_WHEEL_INERTIA,
 )
-from slipplan.slip import wheel_force, wheel_slip
+from slipplan.model.slip import wheel_force, wheel_slip
 
 N_STATE = 10
 N_OUTPUT = 3

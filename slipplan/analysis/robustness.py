@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 
-from slipplan.dynamics import output
-from slipplan.planner import PlanningProblem
-from slipplan.simulate import IntegratorOptions, simulate
-from slipplan.surfaces import SURFACES, Surface
+from slipplan.model.dynamics import output
+from slipplan.model.surfaces import SURFACES, Surface
+from slipplan.planning.plan import PlanningProblem
+from slipplan.simulation.simulate import IntegratorOptions, simulate
 
 #: The parameter errors of the nominal surface and robot: name -> (what changes, factor or value).
 PERTURBATIONS = {

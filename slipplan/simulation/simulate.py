@@ -1,6 +1,6 @@
 """Simulation of the switched system with its variational equation (Eqs. 9, 11, 45).
 
-The integrator is a backend of :mod:`slipplan.integrators` (``options.method``):
+The integrator is a backend of :mod:`slipplan.simulation.integrators` (``options.method``):
 ``BDF`` (the default), whose whole loop is compiled, or ``LSODA`` and ``Radau``
 from scipy, which call the compiled right-hand side once per evaluation.
 ``options.fallback`` is tried when the primary method fails, and the planner logs it.
@@ -24,13 +24,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from slipplan.basis import FourierBasis
-from slipplan.dynamics import N_STATE, switching_function, wheel_slips
-from slipplan.integrators import METHODS as BACKENDS
-from slipplan.integrators import radau
-from slipplan.integrators.base import MODES, Attempt, BudgetExceeded, SimulationStatus, System
-from slipplan.model import SlipModel
-from slipplan.sensitivity import INTEGRAL_NAMES, N_INTEGRALS, augmented_size
+from slipplan.model.basis import FourierBasis
+from slipplan.model.dynamics import N_STATE, switching_function, wheel_slips
+from slipplan.model.params import SlipModel
+from slipplan.simulation.augmented import INTEGRAL_NAMES, N_INTEGRALS, augmented_size
+from slipplan.simulation.integrators import METHODS as BACKENDS
+from slipplan.simulation.integrators import radau
+from slipplan.simulation.integrators.base import MODES, Attempt, BudgetExceeded, SimulationStatus, System
 from slipplan.validation import LIMITS, InvalidValue, check
 
 METHODS = tuple(BACKENDS)
@@ -48,7 +48,7 @@ class IntegratorOptions:
     state and the integrals and ``SENSITIVITY_ATOL_RATIO * atol`` to the
     sensitivities.  ``max_steps`` bounds the steps of one integration and
     ``max_wall_s`` its wall-clock time; ``method`` is the backend
-    (:data:`slipplan.integrators.METHODS`) and ``fallback`` is tried when it
+    (:data:`slipplan.simulation.integrators.METHODS`) and ``fallback`` is tried when it
     fails (None: no fallback).
     """
 

@@ -22,10 +22,10 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from omegaconf.errors import OmegaConfBaseException
 
-from slipplan.atomic import write_atomic
-from slipplan.config import ConfigError, register_configs, run_id, to_run_spec
+from slipplan.app.atomic import write_atomic
+from slipplan.app.config import ConfigError, register_configs, run_id, to_run_spec
 
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 INDEX_DIR = Path(".snakemake") / "slipplan-index"
 SECONDARY_COST = 15  # a stop_rule=secondary run with a secondary task takes ~15x the iterations
 

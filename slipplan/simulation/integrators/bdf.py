@@ -4,7 +4,7 @@ The step, order and interpolation logic follow scipy's ``BDF``
 (scipy/integrate/_ivp/bdf.py: quasi-constant step, difference array) with its
 kappas set to 0 (the plain BDF formulas; scipy's NDF kappas put J(T) 2e-6 off, see
 docs/integrators.md).  The corrector follows LSODE's: a simultaneous Newton iteration on the
-whole augmented system (:mod:`slipplan.sensitivity`) with the matrix diag(I - cA, ..., I - cA, I),
+whole augmented system (:mod:`slipplan.simulation.augmented`) with the matrix diag(I - cA, ..., I - cA, I),
 one 10 x 10 matrix shared by the state and every column of J and solved through its 5 x 5
 Schur complement (A = [[0, I], [A21, A22]] for x = (w, w_dot)); A is re-evaluated every 20
 steps and after a failed corrector, the convergence test is LSODE's, and the rate estimate is
@@ -22,9 +22,9 @@ import math
 import numpy as np
 from numba import njit
 
-from slipplan.dynamics import N_STATE, state_jacobian
-from slipplan.integrators.base import Attempt, SimulationStatus, System
-from slipplan.sensitivity import N_INTEGRALS, augmented_rhs, augmented_rhs_into, control_vector
+from slipplan.model.dynamics import N_STATE, state_jacobian
+from slipplan.simulation.augmented import N_INTEGRALS, augmented_rhs, augmented_rhs_into, control_vector
+from slipplan.simulation.integrators.base import Attempt, SimulationStatus, System
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 3  # LSODE's maxcor

@@ -22,7 +22,7 @@ class SimulationStatus(enum.Enum):
 
 @dataclass(frozen=True)
 class System:
-    """The augmented system of one simulation (:mod:`slipplan.sensitivity`) and its budgets."""
+    """The augmented system of one simulation (:mod:`slipplan.simulation.augmented`) and its budgets."""
 
     p: np.ndarray  # the model's packed parameters
     lam: np.ndarray

@@ -1,6 +1,6 @@
 """Structured configs (the schema of conf/) and their conversion to the planner's types.
 
-This module, :mod:`slipplan.cli` and :mod:`slipplan.workflow` are the only ones
+This module, :mod:`slipplan.app.cli` and :mod:`slipplan.app.workflow` are the only ones
 that know Hydra/OmegaConf.  The schema takes its defaults from the core's own
 dataclasses, and the allowed values come from :mod:`slipplan.validation`, so
 neither is written twice.  ``to_run_spec`` validates everything before any
@@ -19,15 +19,15 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from slipplan.basis import FourierBasis
-from slipplan.model import FRICTION_TAILS, SlipModel
-from slipplan.objectives import OBJECTIVES, make_task
-from slipplan.paper import LAMBDA0_FIG
-from slipplan.planner import METHODS as PLANNER_METHODS
-from slipplan.planner import STOP_RULES, PlannerOptions, PlanningProblem
-from slipplan.robot import Robot
-from slipplan.simulate import METHODS, IntegratorOptions
-from slipplan.surfaces import SURFACES, Surface
+from slipplan.analysis.paper import LAMBDA0_FIG
+from slipplan.model.basis import FourierBasis
+from slipplan.model.params import FRICTION_TAILS, SlipModel
+from slipplan.model.robot import Robot
+from slipplan.model.surfaces import SURFACES, Surface
+from slipplan.planning.objectives import OBJECTIVES, make_task
+from slipplan.planning.plan import METHODS as PLANNER_METHODS
+from slipplan.planning.plan import STOP_RULES, PlannerOptions, PlanningProblem
+from slipplan.simulation.simulate import METHODS, IntegratorOptions
 from slipplan.validation import InvalidValue, check, check_each, require
 
 ConfigError = InvalidValue  # a config value that fails validation; the message names its dotted key

@@ -4,9 +4,9 @@
 
 ``BDF`` (the default) runs its whole loop compiled; ``LSODA`` and ``Radau``
 call the compiled right-hand side from scipy.  Switch location and result assembly
-are in :mod:`slipplan.simulate`, apart from every backend.
+are in :mod:`slipplan.simulation.simulate`, apart from every backend.
 """
 
-from slipplan.integrators import bdf, lsoda, radau
+from slipplan.simulation.integrators import bdf, lsoda, radau
 
 METHODS = {"BDF": bdf.integrate, "LSODA": lsoda.integrate, "Radau": radau.integrate}

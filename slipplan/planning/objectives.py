@@ -12,8 +12,8 @@ from typing import Protocol
 
 import numpy as np
 
-from slipplan.basis import FourierBasis
-from slipplan.simulate import SimulationResult
+from slipplan.model.basis import FourierBasis
+from slipplan.simulation.simulate import SimulationResult
 from slipplan.validation import InvalidValue
 
 OBJECTIVES = ("none", "energy", "slip")

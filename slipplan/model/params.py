@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from slipplan.robot import PIONEER_2DX, Robot
-from slipplan.surfaces import SURFACES, Surface
+from slipplan.model.robot import PIONEER_2DX, Robot
+from slipplan.model.surfaces import SURFACES, Surface
 from slipplan.validation import InvalidValue, check, check_each, require
 
 #: What the Burckhardt curve does past its maximum (READING.md, "turns negative").
@@ -109,7 +109,7 @@ class SlipModel:
         return 2.0 * self.normal_force * max(self.wheel_load_split, 1.0 - self.wheel_load_split)
 
     def pack(self) -> np.ndarray:
-        """The flat float64 parameter array read by :mod:`slipplan.dynamics`."""
+        """The flat float64 parameter array read by :mod:`slipplan.model.dynamics`."""
         p = np.zeros(N_PARAMS)
         rob, srf = self.robot, self.surface
         p[P_HALF_AXLE] = rob.half_axle
