@@ -234,7 +234,7 @@ rule calibration_figure:
         "{params.bin}/slipplan-figure calibration --table {input.table} --out paper_figures/calibration > {log} 2>&1"
 
 
-ACCRUAL = ["table3_1a", "table3_1b", "table3_2a", "table3_2b", "table3_2a_slip", "table3_2b_slip"]
+ACCRUAL = [e for e in RUN_OF if e.startswith("table3_") and not e.endswith("_energy")]  # 0S and 0S+1S_slip
 
 
 rule slip_accrual_figure:

@@ -16,16 +16,17 @@ import tempfile
 import time
 from pathlib import Path
 
-from slipplan.analysis.paper import PAPER_RUNS, planning_problem
 from slipplan.app.config import to_run_spec
-from slipplan.app.workflow import compose_run
-from slipplan.planning.plan import plan
+from slipplan.app.workflow import compose_run, experiment_spec, sweep_experiments
+from slipplan.planning import plan
 from slipplan.simulation.simulate import IntegratorOptions, simulate
 
 REPEATS = int(os.environ.get("SLIPPLAN_BENCH_REPEATS", "7"))
 
 
-paper_problem = planning_problem
+def paper_problem(name: str):
+    spec = experiment_spec(name)
+    return spec.problem, spec.options
 
 
 def median_time(fn, repeats=REPEATS) -> float:
@@ -59,9 +60,9 @@ def paired_median_times(new, old, repeats=REPEATS) -> tuple[float, float, float]
 def cold_process_s(cache_dir: str | None) -> float:
     """Wall time of a new process that imports slipplan and runs one augmented simulation."""
     code = (
-        "import numpy as np;from slipplan.model.basis import FourierBasis;from slipplan.model.params import SlipModel;"
-        "from slipplan.simulation.simulate import simulate;from slipplan.analysis.paper import PAPER_RUNS;r=PAPER_RUNS['fig3'];"
-        "b=FourierBasis(r.order,r.horizon);simulate(SlipModel(),b,b.repeat(r.lambda0_per_wheel),np.array(r.x0))"
+        "import numpy as np;from slipplan.model.basis import FourierBasis;from slipplan.model.params import "
+        "SlipModel;from slipplan.simulation.simulate import simulate;b=FourierBasis(2,4.0);"
+        "simulate(SlipModel(),b,b.repeat([0.5,0.01,0.01,0.001,0.001]),np.array([0,0,0.163*np.pi/2,0,0,0,1e-6,1e-6,0,0]))"
     )
     env = dict(os.environ)
     if cache_dir is not None:
@@ -72,14 +73,17 @@ def cold_process_s(cache_dir: str | None) -> float:
 
 
 def with_integrator(options, method: str):
-    return dataclasses.replace(options, integrator=dataclasses.replace(options.integrator, method=method))
+    return dataclasses.replace(options, simulation=dataclasses.replace(options.simulation, integrator=method))
 
 
 def main() -> None:
     results: dict[str, float] = {}
     problem, opts = paper_problem("fig3")
     lam0 = problem.lambda0
-    bdf, lsoda = IntegratorOptions(method="BDF"), IntegratorOptions(method="LSODA")  # the default, and LSODA
+    bdf, lsoda = (
+        IntegratorOptions(integrator="BDF"),
+        IntegratorOptions(integrator="LSODA"),
+    )  # the default, and LSODA
 
     def simulation(options, sensitivity=True):
         return lambda: simulate(
@@ -100,7 +104,7 @@ def main() -> None:
     results["planning_ice_robust_s"] = median_time(lambda: plan(ice.problem, ice.options), repeats=5)
     optimal = to_run_spec(compose_run(["experiment=table3_1a_energy", "planner.method=optimal"]))
     results["planning_optimal_1a_s"] = median_time(lambda: plan(optimal.problem, optimal.options), repeats=3)
-    problems = [paper_problem(n) for n in PAPER_RUNS]
+    problems = [paper_problem(n) for n in sweep_experiments("paper")]
     results["paper_runs_total_s"] = median_time(lambda: [plan(p, o) for p, o in problems], repeats=3)
     problems_lsoda = [(p, with_integrator(o, "LSODA")) for p, o in problems]
     results["paper_runs_total_lsoda_s"] = median_time(

@@ -1,0 +1,45 @@
+"""slipplan: motion planning of a wheeled mobile robot whose wheels slip (Zadarnowska 2016).
+
+The public API, importable from here (each name is loaded on first use, so that ``import slipplan``
+and the command-line tools start fast):
+
+    plan, PlanningProblem, PlannerOptions, PlanResult, Status     slipplan.planning
+    simulate, IntegratorOptions, SimulationResult                 slipplan.simulation.simulate
+    SlipModel, Robot, PIONEER_2DX, Surface, SURFACES, FourierBasis  slipplan.model
+    EnergyTask, SlipTask                                          slipplan.planning.objectives
+
+The layers, bottom first: ``model`` (robot, surfaces, slip, dynamics, basis), ``simulation``
+(augmented system, integrators, switches), ``planning`` (problem, methods, objectives),
+``analysis`` (paper values, Table 3, calibration, robustness), ``app`` (Hydra, files,
+workflow, command lines) and ``figures``.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_PUBLIC = {
+    "plan": "slipplan.planning.plan",
+    "PlanningProblem": "slipplan.planning.problem",
+    "PlannerOptions": "slipplan.planning.problem",
+    "PlanResult": "slipplan.planning.problem",
+    "Status": "slipplan.planning.problem",
+    "simulate": "slipplan.simulation.simulate",
+    "IntegratorOptions": "slipplan.simulation.simulate",
+    "SimulationResult": "slipplan.simulation.simulate",
+    "SlipModel": "slipplan.model.params",
+    "Robot": "slipplan.model.robot",
+    "PIONEER_2DX": "slipplan.model.robot",
+    "Surface": "slipplan.model.surfaces",
+    "SURFACES": "slipplan.model.surfaces",
+    "FourierBasis": "slipplan.model.basis",
+    "EnergyTask": "slipplan.planning.objectives",
+    "SlipTask": "slipplan.planning.objectives",
+}
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name: str):
+    if name not in _PUBLIC:
+        raise AttributeError(f"module 'slipplan' has no attribute {name!r}")
+    return getattr(importlib.import_module(_PUBLIC[name]), name)

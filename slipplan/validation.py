@@ -1,7 +1,7 @@
 """The allowed value of every setting, in one table keyed by its dotted config key.
 
 The core's own dataclasses (:class:`~slipplan.model.robot.Robot`,
-:class:`~slipplan.model.SlipModel`, :class:`~slipplan.planning.plan.PlannerOptions`, ...)
+:class:`~slipplan.model.params.SlipModel`, :class:`~slipplan.planning.problem.PlannerOptions`, ...)
 check their fields against :data:`LIMITS`, and the Hydra layer reports the same
 error under the same key, so a value is accepted or rejected in one place only.
 The bounds are generous physical or numerical limits: inside them every run

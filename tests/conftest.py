@@ -1,10 +1,39 @@
+import functools
+
 import numpy as np
 import pytest
 
+from slipplan.app.workflow import experiment_spec, sweep_experiments
+from slipplan.model.dynamics import output, output_matrix
 from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES
+from slipplan.simulation.simulate import IntegratorOptions, simulate
 
 ALL_SURFACES = tuple(SURFACES)
+PAPER_EXPERIMENTS = tuple(sweep_experiments("paper"))  # the twelve runs of the paper, as configured
+
+
+@functools.cache
+def paper_spec(name: str, *overrides: str):
+    """The composed config of the paper's run ``name`` (cached: a compose takes ~0.3 s)."""
+    return experiment_spec(name, *overrides)
+
+
+def paper_problem(name: str, *overrides: str):
+    """(PlanningProblem, PlannerOptions) of the paper's run ``name`` under the paper's stop rule 'first'.
+
+    The energy presets stop by 'secondary' (docs/results.md); a test that wants it says so.
+    """
+    spec = paper_spec(name, "planner.stop_rule=first", *overrides)
+    return spec.problem, spec.options
+
+
+def endpoint_map(problem, lam, options=IntegratorOptions()):
+    """K(lambda) = k(x(T)) and 0J(lambda) = C(T) J(T) (Eqs. 12, 43, 45) by one simulation."""
+    sim = simulate(problem.model, problem.basis, lam, problem.x0, options=options)
+    assert sim.success, sim.message
+    p = problem.model.pack()
+    return output(sim.x_final, p), output_matrix(p) @ sim.jacobian
 
 
 @pytest.fixture(params=ALL_SURFACES)

@@ -5,13 +5,14 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from slipplan.model.basis import FourierBasis
+from tests.reference import design_matrix
 
 
 @pytest.mark.parametrize("order", [0, 1, 2, 3, 5])
 def test_fourier_basis_has_two_blocks_of_2p_plus_1_columns(order):
     basis = FourierBasis(order, 4.0)
     assert basis.n_params == 2 * (2 * order + 1)
-    ps = basis.design_matrix(np.linspace(0, 4, 7))
+    ps = design_matrix(basis, np.linspace(0, 4, 7))
     assert ps.shape == (7, 2, basis.n_params)
     assert np.all(ps[:, 0, basis.n_per_input :] == 0) and np.all(ps[:, 1, : basis.n_per_input] == 0)
 
@@ -43,7 +44,7 @@ def test_controls_are_ps_times_lambda():
     basis = FourierBasis(2, 4.0)
     lam = np.arange(10.0)
     t = np.linspace(0, 4, 5)
-    np.testing.assert_allclose(basis.controls(t, lam), basis.design_matrix(t) @ lam)
+    np.testing.assert_allclose(basis.controls(t, lam), design_matrix(basis, t) @ lam, rtol=1e-13, atol=1e-13)
 
 
 @pytest.mark.parametrize("bad", [-1, 1.5])

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from slipplan.analysis.calibration import CASES, SETTING, calibration_table, choose_setting, scores
+from slipplan.analysis.calibration import SETTING, calibration_table, choose_setting, scores
 from slipplan.analysis.paper import TABLE3
 from slipplan.app.config import to_run_spec
 from slipplan.app.store import write_run
@@ -14,7 +14,7 @@ from slipplan.app.workflow import compose_run, override_value, sweep_overrides, 
 from slipplan.model.dynamics import slip_forces_and_jacobian
 from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES
-from slipplan.planning.plan import plan
+from slipplan.planning import plan
 from slipplan.simulation.augmented import INTEGRAL_NAMES
 from tests.conftest import random_states
 
@@ -56,6 +56,9 @@ def test_the_literal_tail_is_the_one_calibration_setting_that_can_push_along_the
     p = model.pack()
     xs = random_states(np.random.default_rng(12), 2_000, model.robot.half_axle)
     assert max(slip_forces_and_jacobian(x, p)[0] @ x[5:] for x in xs) > 0
+
+
+CASES = ["table3_1a", "table3_1b", "table3_2a", "table3_2b"]  # Table 3's 0S rows
 
 
 def synthetic_runs(best=(0.95, 0.0, "saturate")):
@@ -111,3 +114,23 @@ def test_the_running_slip_integral_at_T_is_the_summarys_slip_integral(tmp_path):
     assert trajectory["slip_cum"].iloc[-1] == pytest.approx(summary["slip_int"], rel=1e-6)
     assert trajectory["energy_cum"].iloc[-1] == pytest.approx(summary["energy_int"], rel=1e-6)
     assert (np.diff(trajectory["slip_cum"]) >= 0).all() and trajectory["slip_cum"].iloc[0] == 0.0
+
+
+def test_the_models_default_k_s_is_the_calibration_criterions_choice():
+    """The admissible settings (saturate tail, c4 = 0) over the calibration's k_s grid, planned now."""
+    import dataclasses
+
+    from tests.conftest import paper_problem
+
+    values, _ = calibration_settings()
+    rows = []
+    for case in sorted({override_value(r, "experiment") for r in sweep_overrides("calibration")}):
+        problem, options = paper_problem(case)
+        for k_s in (float(v) for v in values["lateral_attenuation"]):
+            model = dataclasses.replace(problem.model, lateral_attenuation=k_s, c4=0.0, friction_tail="saturate")
+            res = plan(dataclasses.replace(problem, model=model), options)
+            setting = {"lateral_attenuation": k_s, "c4": 0.0, "friction_tail": "saturate"}
+            rows.append({"experiment": case, **setting, "status": res.status.name, "converged": res.converged,
+                         **res.trajectory.integrals})  # fmt: skip
+    chosen = choose_setting(calibration_table(pd.DataFrame(rows)))
+    assert chosen.lateral_attenuation == SlipModel().lateral_attenuation

@@ -7,34 +7,51 @@ import pytest
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
-from slipplan.analysis.paper import PAPER_RUNS
 from slipplan.app.config import ConfigError, run_id, to_run_spec
-from slipplan.app.workflow import CONF_DIR, compose_run, override_value, sweep_overrides
+from slipplan.app.workflow import CONF_DIR, compose_run, sweep_overrides
+from tests.conftest import PAPER_EXPERIMENTS
 
 EXPERIMENTS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
 
 
-def test_there_is_one_preset_per_paper_run():
-    assert EXPERIMENTS == sorted(PAPER_RUNS)
+L = 0.163  # the Pioneer 2DX's half axle (Sect. 4)
+FIG, TASK = (0.0, 0.0, np.pi / 2, 0.0, 1e-6, 1e-6), (0.0, 0.0, np.pi / 4, 0.0, 1e-4, 1e-4)  # pose, w_dot2..3
+PARK, TURN = (5.0, 0.0, np.pi / 2), (5.0, 3.0, 0.0)
+LAMBDA_FIG, LAMBDA_TASK = (0.5, 0.01, 0.01, 0.001, 0.001), (0.5, 0.01, 0.01, 0.001, 0.001, 0.001, 0.001)
+LAMBDA_2B = (1.5, 0.01, 0.01, 0.001, 0.001, 0.001, 0.001)
+#: The paper's runs as its text prints them (Sect. 5, Figs. 3-10, Table 3): surface, objective, start,
+#: target, T, order, lambda0 per wheel, (gamma0, gamma1), stop rule of the preset.
+PAPER = {
+    "fig3": ("asphalt_dry", "none", FIG, PARK, 4.0, 2, LAMBDA_FIG, (0.5, 0.0), "first"),
+    "fig4": ("asphalt_wet", "none", FIG, PARK, 4.0, 2, LAMBDA_FIG, (0.5, 0.0), "first"),
+    "fig5": ("cobblestones_wet", "none", FIG, PARK, 4.0, 2, LAMBDA_FIG, (0.5, 0.0), "first"),
+    "fig6": ("snow", "none", FIG, PARK, 4.0, 2, LAMBDA_FIG, (0.5, 0.0), "first"),
+    "table3_1a": ("asphalt_dry", "none", TASK, PARK, 6.0, 3, LAMBDA_TASK, (0.5, 0.01), "first"),
+    "table3_1a_energy": ("asphalt_dry", "energy", TASK, PARK, 6.0, 3, LAMBDA_TASK, (0.5, 0.01), "secondary"),
+    "table3_1b": ("asphalt_dry", "none", TASK, TURN, 5.0, 3, LAMBDA_TASK, (0.5, 0.1), "first"),
+    "table3_1b_energy": ("asphalt_dry", "energy", TASK, TURN, 5.0, 3, LAMBDA_TASK, (0.5, 0.1), "secondary"),
+    "table3_2a": ("asphalt_wet", "none", TASK, PARK, 2.0, 3, LAMBDA_TASK, (0.5, 2.5), "first"),
+    "table3_2a_slip": ("asphalt_wet", "slip", TASK, PARK, 2.0, 3, LAMBDA_TASK, (0.5, 2.5), "first"),
+    "table3_2b": ("asphalt_wet", "none", TASK, TURN, 2.0, 3, LAMBDA_2B, (0.5, 2.5), "first"),
+    "table3_2b_slip": ("asphalt_wet", "slip", TASK, TURN, 2.0, 3, LAMBDA_2B, (0.5, 2.5), "first"),
+}
+
+
+def test_there_is_one_preset_per_paper_run_and_the_paper_sweep_runs_each_once():
+    assert EXPERIMENTS == sorted(PAPER) == sorted(PAPER_EXPERIMENTS)
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)
-def test_every_experiment_composes_into_the_papers_run(name):
+def test_every_experiment_composes_into_the_run_the_paper_prints(name):
+    surface, objective, start, target, horizon, order, lam0, decay, rule = PAPER[name]
     spec = to_run_spec(compose_run([f"experiment={name}"]))
-    run = PAPER_RUNS[name]
-    assert spec.experiment == name and spec.surface == run.surface and spec.objective == run.objective
-    np.testing.assert_allclose(spec.problem.x0, run.x0, rtol=1e-15)
-    np.testing.assert_allclose(spec.problem.target, run.target, rtol=1e-15)
-    assert spec.problem.basis.horizon == run.horizon and spec.problem.basis.order == run.order
-    np.testing.assert_array_equal(spec.problem.lambda0, np.tile(run.lambda0_per_wheel, 2))
-    assert spec.options.decay == run.decay
-    expected_rule = "secondary" if run.objective == "energy" else "first"
-    assert spec.options.stop_rule == expected_rule
-
-
-def test_paper_sweep_is_exactly_the_twelve_runs():
-    runs = sweep_overrides("paper")
-    assert sorted(override_value(r, "experiment") for r in runs) == sorted(PAPER_RUNS)
+    assert (spec.experiment, spec.surface, spec.objective) == (name, surface, objective)
+    x, y, th, xd, yd, thd = start
+    np.testing.assert_allclose(spec.problem.x0, [x, y, L * th, 0, 0, xd, yd, thd, 0, 0], rtol=1e-15)
+    np.testing.assert_allclose(spec.problem.target, target, rtol=1e-15)
+    assert spec.problem.basis.horizon == horizon and spec.problem.basis.order == order
+    np.testing.assert_array_equal(spec.problem.lambda0, np.tile(lam0, 2))
+    assert spec.options.decay == decay and spec.options.stop_rule == rule
 
 
 def test_study_sweep_is_the_full_grid_and_its_runs_convert():
@@ -94,9 +111,7 @@ def test_hydra_rejects_unknown_names_keys_and_types_by_their_full_key(override, 
 
 def test_every_config_file_is_in_a_known_group():
     groups = {p.name for p in CONF_DIR.iterdir() if p.is_dir()}
-    assert groups == {
-        "robot",
-        "surface",
+    assert groups == {  # surface and robot: registered from slipplan.model's SURFACES and ROBOTS
         "scenario",
         "objective",
         "basis",
@@ -106,7 +121,7 @@ def test_every_config_file_is_in_a_known_group():
         "hydra",
     }
     assert sorted(p.name for p in (CONF_DIR / "hydra").rglob("*.yaml")) == ["slurm.yaml"]  # the launcher
-    assert len(list(Path(CONF_DIR, "surface").glob("*.yaml"))) == 7
+    assert not (CONF_DIR / "surface").exists() and not (CONF_DIR / "robot").exists()  # no second copy
 
 
 @pytest.mark.parametrize("objective, gamma1", [("none", 0.0), ("energy", 0.01), ("slip", 2.5)])

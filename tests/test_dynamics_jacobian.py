@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from slipplan.model.basis import FourierBasis
-from slipplan.model.dynamics import state_derivative, state_jacobian
+from slipplan.model.dynamics import state_jacobian
 from slipplan.model.params import SlipModel
 from slipplan.simulation.augmented import augmented_rhs
 from tests.conftest import random_states
+from tests.reference import state_derivative
 
 
 def fd_jacobian(x, u, p, rel=1e-7):
@@ -73,7 +74,8 @@ def test_no_nan_or_infinity_at_rest(surface_model):
 
 def test_pfaffian_rows_give_the_constraint_velocities(surface_model):
     """A(w) w_dot of Eq. 48 equals the lateral and longitudinal slip velocities the kernels use."""
-    from slipplan.model.dynamics import constraint_velocities, pfaffian
+    from slipplan.model.dynamics import constraint_velocities
+    from tests.reference import pfaffian
 
     p = surface_model.pack()
     for x in random_states(np.random.default_rng(8), 50, surface_model.robot.half_axle):
@@ -84,7 +86,7 @@ def test_pfaffian_rows_give_the_constraint_velocities(surface_model):
 
 def test_control_matrix_is_the_torque_part_of_the_dynamics(surface_model):
     """f(x) + g u - f(x) = g u with g = (0, P^-1 B) constant (Eq. 11)."""
-    from slipplan.model.dynamics import control_matrix
+    from tests.reference import control_matrix
 
     p = surface_model.pack()
     u = np.array([0.7, -0.3])

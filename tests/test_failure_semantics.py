@@ -17,13 +17,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from slipplan.analysis.paper import planning_problem
 from slipplan.app.config import ConfigError, to_run_spec
 from slipplan.app.store import stored_run_is_complete, summary_frame, write_run
 from slipplan.app.workflow import compose_run, validate_jobs
-from slipplan.planning.plan import PlannerOptions, PlanningProblem, Status, plan
+from slipplan.planning import PlannerOptions, PlanningProblem, Status, plan
 from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, simulate
 from slipplan.validation import LIMITS, InvalidValue
+from tests.conftest import paper_problem
 
 BIN = Path(sys.executable).parent
 #: Scalar keys of the schema with a range in LIMITS (vector keys are drawn below).
@@ -172,8 +172,8 @@ def test_a_multirun_validates_every_job_before_the_first_runs():
 
 # --- simulate and plan: typed statuses within budget, never an exception ------------------------
 
-FIG3 = planning_problem("fig3")[0]
-FAST = IntegratorOptions(max_wall_s=2.0, max_steps=20_000)
+FIG3 = paper_problem("fig3")[0]
+FAST = IntegratorOptions(max_simulation_s=None, max_steps=20_000)  # a step budget, no clock
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -185,14 +185,13 @@ FAST = IntegratorOptions(max_wall_s=2.0, max_steps=20_000)
     dense=st.booleans(),
 )
 def test_simulate_ends_with_a_typed_status_within_its_budget(scale, noise, speed, surface, dense):
-    problem = planning_problem("fig3" if surface == "asphalt_dry" else "fig6")[0]
+    problem = paper_problem("fig3" if surface == "asphalt_dry" else "fig6")[0]
     lam = scale * (problem.lambda0 + np.array(noise))
     x0 = problem.x0.copy()
     x0[5:] = speed * np.array(noise[:5])
-    start = time.perf_counter()
     res = simulate(problem.model, problem.basis, lam, x0, n_output=51 if dense else 0, options=FAST)
     assert isinstance(res.status, SimulationStatus)
-    assert time.perf_counter() - start < 2 * FAST.max_wall_s + 5
+    assert res.n_steps <= FAST.max_steps and res.n_rhs <= 10 * FAST.max_steps + 20
     if res.success:
         assert np.all(np.isfinite(res.x)) and all(np.isfinite(v) for v in res.integrals.values())
     else:
@@ -238,15 +237,14 @@ def test_plan_ends_with_a_typed_status_and_stores_only_finite_numbers(
         f"planner.stop_rule={stop_rule}",
         "planner.max_iter=6",
         "planner.secondary_max_iter=3",
-        "planner.max_run_s=4",
-        "planner.max_simulation_s=2",
+        "planner.max_simulation_s=null",
+        "planner.max_steps=20000",
         "n_output=51",
     ]
     spec = to_run_spec(compose_run(overrides))
-    start = time.perf_counter()
     res = plan(spec.problem, spec.options, n_output=spec.n_output)
     assert isinstance(res.status, Status) and res.message
-    assert time.perf_counter() - start < 4 + 2 * 2 + 5  # the run's budget, the final simulation's, slack
+    assert res.iterations <= spec.options.max_iter + spec.options.secondary_max_iter + 1
     assert res.converged == (res.final_error < spec.options.tol)
     summary = summary_frame(spec, res).iloc[0]
     numbers = [summary[c] for c in ("final_error", "energy_int", "slip_int", "motion_int", "smooth_int")]
@@ -276,7 +274,7 @@ def excess_work_lambda():
 @pytest.mark.parametrize("method", ["LSODA", "BDF"])
 def test_the_excess_work_reproducer_integrates_in_few_steps(excess_work_lambda, method):
     problem, lam = excess_work_lambda
-    options = IntegratorOptions(method=method, fallback=None)
+    options = IntegratorOptions(integrator=method, fallback=None)
     res = simulate(problem.model, problem.basis, lam, problem.x0, options=options)
     assert res.success and res.method == method and res.fallback_from is None
     assert res.n_steps < 5_000  # 200,000 were not enough with atol 1e-10 on the sensitivities
@@ -287,7 +285,7 @@ def test_dense_simulations_near_lambda0_never_raise_in_switch_location():
     rng = np.random.default_rng(8)
     n_switches = 0
     for surface in ("fig3", "fig4", "fig5", "fig6"):
-        problem = planning_problem(surface)[0]
+        problem = paper_problem(surface)[0]
         for _ in range(12):
             lam = problem.lambda0 * (1 + 0.3 * rng.standard_normal(problem.lambda0.size))
             res = simulate(problem.model, problem.basis, lam, problem.x0, n_output=101, sensitivity=False)
@@ -297,10 +295,11 @@ def test_dense_simulations_near_lambda0_never_raise_in_switch_location():
 
 
 def test_the_radau_fallback_ends_at_its_time_budget():
+    """An already expired deadline: Radau checks it at its first right-hand side."""
     res = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, method="Radau",
-                   options=IntegratorOptions(max_wall_s=0.01, fallback=None))  # fmt: skip
+                   options=IntegratorOptions(fallback=None), deadline=time.perf_counter())  # fmt: skip
     assert res.status is SimulationStatus.time_limit and "max_simulation_s" in res.message
-    assert res.wall_s < 1.0
+    assert res.n_rhs == 0 and res.x.shape[0] == 1
 
 
 #: The returned plan of a study run (asphalt_dry, task_park, order 4, energy) whose dense
@@ -319,7 +318,7 @@ def test_the_dense_trajectory_that_stalled_lsoda_integrates_without_fallback(met
     spec = to_run_spec(compose_run(["scenario=task_park", "basis.order=4", "objective=energy"]))
     p = spec.problem
     res = simulate(p.model, p.basis, np.array(DENSE_STALL_LAMBDA), p.x0, n_output=401, sensitivity=False,
-                   options=IntegratorOptions(method=method, fallback=None))  # fmt: skip
+                   options=IntegratorOptions(integrator=method, fallback=None))  # fmt: skip
     assert res.success and res.method == method and res.n_steps < 10_000
 
 
@@ -336,15 +335,13 @@ RESTART_LAMBDA = [
 def test_a_stalled_lsoda_restarts_from_another_first_step_instead_of_falling_back():
     spec = to_run_spec(compose_run(["scenario=task_turn", "basis=fourier3"]))
     p = spec.problem
-    start = time.perf_counter()
     res = simulate(p.model, p.basis, np.array(RESTART_LAMBDA), p.x0, n_output=401, sensitivity=False,
-                   options=IntegratorOptions(method="LSODA", fallback=None))  # fmt: skip
-    assert res.success and res.method == "LSODA" and "restarted" in res.message
-    assert time.perf_counter() - start < 2.0  # the stalled attempt is cut at 10 % of max_steps
+                   options=IntegratorOptions(integrator="LSODA", fallback=None))  # fmt: skip
+    assert res.success and res.method == "LSODA" and "LSODA stalled 1x; restarted" in res.message
 
 
 def test_a_failed_run_stores_its_smallest_error_iterate_and_says_so():
-    problem, opts = planning_problem("fig3")
+    problem, opts = paper_problem("fig3")
     res = plan(problem, PlannerOptions(decay=opts.decay, max_iter=3))
     assert res.status is Status.max_iterations
     assert res.final_error == min(it.error_norm for it in res.log)
@@ -352,7 +349,7 @@ def test_a_failed_run_stores_its_smallest_error_iterate_and_says_so():
 
 
 def test_a_failure_in_the_secondary_phase_keeps_converged_and_names_the_phase():
-    problem, _ = planning_problem("table3_1a_energy")
+    problem, _ = paper_problem("table3_1a_energy")
     res = plan(problem, PlannerOptions(decay=(0.5, 0.01), stop_rule="secondary", secondary_max_iter=3))
     assert res.status is Status.converged and res.final_error < 1e-4
     assert res.secondary_status is Status.max_iterations and "secondary phase ended" in res.message
@@ -361,21 +358,19 @@ def test_a_failure_in_the_secondary_phase_keeps_converged_and_names_the_phase():
 
 
 def test_a_run_that_exhausts_its_time_budget_ends_with_its_own_status():
-    """A budget of 5 ms: the run's 19 iterations take ~50 ms with BDF, so the old 0.05 s now fits them."""
-    problem, _ = planning_problem("table3_1a_energy")
-    start = time.perf_counter()
-    res = plan(problem, PlannerOptions(decay=(0.5, 0.01), max_wall_s=0.005), n_output=11)
-    assert res.status is Status.time_limit and "max_run_s" in res.message
-    assert time.perf_counter() - start < 10
+    """A budget of 1 ns has passed before the first iteration starts."""
+    problem, _ = paper_problem("table3_1a_energy")
+    res = plan(problem, PlannerOptions(decay=(0.5, 0.01), max_run_s=1e-9), n_output=11)
+    assert res.status is Status.time_limit and "max_run_s" in res.message and res.iterations == 0
 
 
 def test_every_fallback_is_logged_and_counted(caplog):
-    problem, opts = planning_problem("fig3")
-    options = PlannerOptions(decay=opts.decay, max_iter=1, integrator=IntegratorOptions(max_steps=300))
-    with caplog.at_level("WARNING", logger="slipplan.planning.plan"):
+    problem, opts = paper_problem("fig3")
+    options = PlannerOptions(decay=opts.decay, max_iter=1, simulation=IntegratorOptions(max_steps=300))
+    with caplog.at_level("WARNING", logger="slipplan.planning"):
         res = plan(problem, options, n_output=0)
     assert res.n_fallbacks >= 1 and res.max_simulation_s > 0
-    default = IntegratorOptions().method
+    default = IntegratorOptions().integrator
     assert "iteration 0" in caplog.text and default in caplog.text and "fell back to Radau" in caplog.text
 
 

@@ -7,16 +7,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from slipplan.analysis.paper import planning_problem
 from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES
-from slipplan.planning.plan import plan
+from slipplan.planning import plan
 from slipplan.simulation.augmented import augmented_size
 from slipplan.simulation.integrators import METHODS, bdf
 from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, simulate
+from tests.conftest import paper_problem
 
-FIG3, FIG3_OPTIONS = planning_problem("fig3")
-REFERENCE = IntegratorOptions(method="Radau", rtol=1e-10, atol=1e-12)
+FIG3, FIG3_OPTIONS = paper_problem("fig3")
+REFERENCE = IntegratorOptions(integrator="Radau", rtol=1e-10, atol=1e-12, max_simulation_s=None)  # no clock
 
 
 def relative(a, b):
@@ -24,13 +24,13 @@ def relative(a, b):
 
 
 def bdf_options(rtol=1e-8, **kw):
-    return IntegratorOptions(method="BDF", rtol=rtol, atol=1e-2 * rtol, fallback=None, **kw)
+    return IntegratorOptions(integrator="BDF", rtol=rtol, atol=1e-2 * rtol, fallback=None, **kw)
 
 
 def test_every_backend_is_selectable_by_name():
     assert set(METHODS) == {"BDF", "LSODA", "Radau"}
     for method in METHODS:
-        assert IntegratorOptions(method=method).method == method
+        assert IntegratorOptions(integrator=method).integrator == method
 
 
 @settings(max_examples=100, deadline=None)
@@ -101,7 +101,10 @@ def test_the_compiled_bdf_converges_to_radau_as_rtol_tightens():
 
 
 def test_the_compiled_bdf_agrees_with_lsoda_at_the_default_rtol_on_fig3():
-    lsoda = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0)
+    lsoda = simulate(
+        FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=IntegratorOptions(integrator="LSODA")
+    )
+    assert lsoda.method == "LSODA"
     new = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=bdf_options())
     assert relative(new.x_final, lsoda.x_final) < 1e-6
     assert relative(new.jacobian, lsoda.jacobian) < 1e-6
@@ -115,7 +118,7 @@ def test_the_bdf_dense_path_locates_the_switches_of_radau_events_to_1e_7_s_at_rt
     lam = FIG3.lambda0 + np.array([0.1, 0.05, 0.0, 0.02, 0.0, -0.1, 0.0, 0.05, 0.0, 0.0])
     grid = {"n_output": 201, "sensitivity": False}
     new = simulate(model, FIG3.basis, lam, FIG3.x0, **grid, options=bdf_options(1e-10))
-    events = simulate(model, FIG3.basis, lam, FIG3.x0, **grid, switch_location="events", options=REFERENCE)
+    events = simulate(model, FIG3.basis, lam, FIG3.x0, **grid, options=REFERENCE)  # Radau: by events
     assert new.success and new.switches
     assert [(s.wheel, s.mode) for s in new.switches] == [(s.wheel, s.mode) for s in events.switches]
     np.testing.assert_allclose([s.time for s in new.switches], [s.time for s in events.switches], atol=1e-7)
@@ -130,7 +133,7 @@ def test_the_bdf_path_ends_at_its_step_budget_with_a_status():
 @pytest.mark.parametrize("method", ["BDF", "LSODA"])
 def test_planning_fig3_converges_with_either_backend(method):
     options = dataclasses.replace(
-        FIG3_OPTIONS, integrator=dataclasses.replace(FIG3_OPTIONS.integrator, method=method)
+        FIG3_OPTIONS, simulation=dataclasses.replace(FIG3_OPTIONS.simulation, integrator=method)
     )
     result = plan(FIG3, options)
     assert result.status.name == "converged" and result.n_fallbacks == 0
@@ -141,7 +144,7 @@ def surface_cases():
     """(surface, lambda) pairs: each paper figure's lambda0 and final lambda, and the Fig. 3 task on ice."""
     cases = []
     for name in ("fig3", "fig4", "fig5", "fig6"):
-        problem, options = planning_problem(name)
+        problem, options = paper_problem(name)
         cases.append((name, problem, problem.lambda0))
         cases.append((name, problem, plan(problem, options).lam))
     ice = dataclasses.replace(FIG3, model=SlipModel(surface=SURFACES["ice"]))
@@ -153,7 +156,7 @@ def surface_cases():
 @pytest.mark.parametrize("reference", ["LSODA", "Radau"])
 def test_the_bdf_path_agrees_with_tight_lsoda_and_radau_to_1e_6_on_every_surface(reference, surface_cases):
     """x(T), J(T) and the four integrals at the default rtol, against rtol 1e-10 (lambda0, final lambda)."""
-    tight = IntegratorOptions(method=reference, rtol=1e-10, atol=1e-12)
+    tight = IntegratorOptions(integrator=reference, rtol=1e-10, atol=1e-12, max_simulation_s=None)
     for name, problem, lam in surface_cases:
         new = simulate(problem.model, problem.basis, lam, problem.x0)
         ref = simulate(problem.model, problem.basis, lam, problem.x0, options=tight)

@@ -5,8 +5,9 @@ import pytest
 
 from slipplan.app.config import ConfigError, to_run_spec
 from slipplan.app.workflow import compose_run, validate_jobs
-from slipplan.planning.plan import Status, endpoint_map, plan
+from slipplan.planning import Status, plan
 from slipplan.simulation.simulate import IntegratorOptions, simulate
+from tests.conftest import endpoint_map
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
 

@@ -1,19 +1,18 @@
 """The ECSA planner (Eqs. 43-47): Jacobian, convergence, task priority, statuses."""
 
+import re
+
 import numpy as np
 import pytest
 
-from slipplan.analysis.paper import PAPER_RUNS, TABLE3, planning_problem
+from slipplan.analysis.paper import TABLE3
 from slipplan.model.basis import FourierBasis
+from slipplan.planning import PlannerOptions, PlanningProblem, Status, plan
 from slipplan.planning.objectives import EnergyTask, SlipTask
-from slipplan.planning.plan import PlannerOptions, PlanningProblem, Status, endpoint_map, plan
 from slipplan.simulation.simulate import IntegratorOptions
+from tests.conftest import PAPER_EXPERIMENTS, endpoint_map, paper_problem
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
-
-
-def paper_problem(name, **model_kw):
-    return planning_problem(name, **model_kw)
 
 
 @pytest.mark.parametrize("name", ["fig3", "fig6"])
@@ -73,11 +72,11 @@ def test_secondary_energy_task_keeps_the_primary_error_and_lowers_the_energy():
 def test_energy_task_value_and_jacobian_are_consistent():
     basis = FourierBasis(3, 6.0)
     lam = np.random.default_rng(0).normal(size=basis.n_params)
-    value, jac = EnergyTask().value_and_jacobian(None, basis, lam)
+    value, jac = EnergyTask((1.0, 1.0)).value_and_jacobian(None, basis, lam)
     fd = [
         (
-            EnergyTask().value_and_jacobian(None, basis, lam + e)[0]
-            - EnergyTask().value_and_jacobian(None, basis, lam - e)[0]
+            EnergyTask((1.0, 1.0)).value_and_jacobian(None, basis, lam + e)[0]
+            - EnergyTask((1.0, 1.0)).value_and_jacobian(None, basis, lam - e)[0]
         )
         / 2e-6
         for e in 1e-6 * np.eye(basis.n_params)
@@ -102,7 +101,7 @@ def test_non_convergence_is_a_status_not_an_exception():
 
 def test_integrator_failure_is_reported():
     problem, _ = paper_problem("fig3")
-    res = plan(problem, PlannerOptions(integrator=IntegratorOptions(max_steps=5, fallback=None)))
+    res = plan(problem, PlannerOptions(simulation=IntegratorOptions(max_steps=5, fallback=None)))
     assert res.status is Status.integrator_failure and "integrator" in res.message
 
 
@@ -114,12 +113,19 @@ def test_a_basis_too_small_for_the_task_is_a_singular_mobility_matrix():
     assert res.status is Status.singular
 
 
-def test_every_status_has_a_message_a_person_can_act_on():
+def test_every_status_message_names_only_config_keys_that_exist():
+    from dataclasses import fields
+
+    from slipplan.app.config import SECTIONS
+
     for status in Status:
-        assert len(status.value) > 20
+        for section, key in re.findall(r"\b(\w+)\.(\w+)\b", status.value):
+            assert key in {f.name for f in fields(SECTIONS[section])}, (status.name, section, key)
+    named = {s.name for s in Status if re.search(r"\b(planner|basis|scenario)\.\w+", s.value)}
+    assert set(Status.__members__) - named == {"converged", "infeasible"}  # infeasible: its detail says
 
 
-@pytest.mark.parametrize("name", list(PAPER_RUNS))
+@pytest.mark.parametrize("name", list(PAPER_EXPERIMENTS))
 def test_paper_runs_converge_first_rule(name):
     problem, opts = paper_problem(name)
     res = plan(problem, opts)
@@ -137,6 +143,6 @@ def test_table3_rows_without_secondary_task_match_the_paper(name):
 
 def test_a_secondary_task_with_zero_decay_rate_is_reported_not_silently_dropped(caplog):
     problem, _ = paper_problem("table3_2b_slip")
-    with caplog.at_level("WARNING", logger="slipplan.planning.plan"):
+    with caplog.at_level("WARNING", logger="slipplan.planning"):
         res = plan(problem, PlannerOptions(decay=(0.5, 0.0), max_iter=1))
     assert "ignored" in caplog.text and res.iterations >= 1

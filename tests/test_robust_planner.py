@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from slipplan.analysis.paper import PAPER_RUNS, planning_problem
 from slipplan.app.config import ConfigError, to_run_spec
 from slipplan.app.workflow import compose_run, validate_jobs
-from slipplan.planning.plan import PlannerOptions, Status, plan
+from slipplan.planning import PlannerOptions, Status, plan
 from slipplan.planning.reachability import max_acceleration, reach_in_time
+from tests.conftest import PAPER_EXPERIMENTS, paper_problem
 
 
 def ice_spec(*overrides, method="robust"):
@@ -67,8 +67,8 @@ def test_the_reach_bound_is_the_friction_limited_acceleration():
 
 
 def test_paper_runs_reach_their_targets_so_the_bound_never_stops_them():
-    for name in PAPER_RUNS:
-        problem, _ = planning_problem(name)
+    for name in PAPER_EXPERIMENTS:
+        problem, _ = paper_problem(name)
         distance = np.hypot(*(problem.target[:2] - problem.x0[:2]))
         assert distance < reach_in_time(problem.model, problem.x0, problem.basis.horizon)
 
@@ -94,7 +94,7 @@ def test_ecsa_stays_the_default_so_the_paper_presets_do_not_move():
     for name in ("fig3", "table3_2b_slip"):
         spec = to_run_spec(compose_run([f"experiment={name}"]))
         assert spec.options.method == "ecsa"
-    assert planning_problem("table3_1b")[1].method == PlannerOptions().method == "ecsa"
+    assert paper_problem("table3_1b")[1].method == PlannerOptions().method == "ecsa"
 
 
 def test_in_the_secondary_phase_a_robust_step_keeps_the_primary_error_below_half_the_tolerance():

@@ -6,7 +6,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from slipplan.analysis.paper import planning_problem
 from slipplan.analysis.robustness import PERTURBATIONS, execute, perturbed_model
 from slipplan.app.aggregate import robustness_table
 from slipplan.app.config import to_run_spec
@@ -14,8 +13,9 @@ from slipplan.app.store import write_run
 from slipplan.app.workflow import compose_run
 from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES
-from slipplan.planning.plan import plan
+from slipplan.planning import plan
 from slipplan.simulation.simulate import simulate
+from tests.conftest import paper_problem
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +51,7 @@ def test_a_plan_run_on_its_own_surface_reproduces_its_stored_terminal_error(stor
 
 
 def test_an_even_load_split_is_the_symmetric_model_and_an_uneven_one_breaks_the_symmetry():
-    problem, _ = planning_problem("fig3")
+    problem, _ = paper_problem("fig3")
     lam = problem.basis.repeat([0.5, 0, 0, 0, 0])  # equal torques: straight ahead
     even = dataclasses.replace(problem.model, wheel_load_split=0.5)
     assert np.array_equal(even.pack(), SlipModel(surface=problem.model.surface).pack())

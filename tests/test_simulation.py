@@ -1,29 +1,25 @@
 """The simulator: motion symmetries, the variational equation, integrator independence."""
 
+import dataclasses
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from slipplan.analysis.paper import PAPER_RUNS
-from slipplan.model.basis import FourierBasis
-from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES
 from slipplan.simulation.integrators.base import Attempt
-from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, _local_states, simulate
+from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, simulate
+from slipplan.simulation.switches import _local_states
+from tests.conftest import paper_problem
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
-FIG3 = PAPER_RUNS["fig3"]
 
 
 def fig3_setup(surface="asphalt_dry"):
-    basis = FourierBasis(FIG3.order, FIG3.horizon)
-    return (
-        SlipModel(surface=SURFACES[surface]),
-        basis,
-        basis.repeat(FIG3.lambda0_per_wheel),
-        np.array(FIG3.x0),
-    )
+    """(model, basis, lambda0, x0) of Fig. 3's run, on ``surface``."""
+    fig3, _ = paper_problem("fig3")
+    model = dataclasses.replace(fig3.model, surface=SURFACES[surface])
+    return model, fig3.basis, fig3.lambda0, fig3.x0
 
 
 def test_no_torque_from_rest_no_motion():
@@ -120,7 +116,7 @@ def test_energy_integral_equals_the_fourier_quadratic_form():
 def test_motion_integrals_match_quadrature_of_the_trajectory():
     from scipy.integrate import simpson
 
-    from slipplan.model.dynamics import state_derivative
+    from tests.reference import state_derivative
 
     model, basis, lam, x0 = fig3_setup("snow")
     res = simulate(model, basis, lam, x0, n_output=4001, sensitivity=False)
@@ -171,9 +167,9 @@ def test_refined_switch_times_match_event_location(surface):
     The BDF backend's counterpart is in test_integrators.py."""
     model, basis, lam, x0 = fig3_setup(surface)
     lam = lam + np.array([0.1, 0.05, 0.0, 0.02, 0.0, -0.1, 0.0, 0.05, 0.0, 0.0])  # a turning plan
-    lsoda = IntegratorOptions(method="LSODA")
+    lsoda = IntegratorOptions(integrator="LSODA")
     refine = simulate(model, basis, lam, x0, n_output=201, sensitivity=False, options=lsoda)
-    events = simulate(model, basis, lam, x0, n_output=201, sensitivity=False, switch_location="events")
+    events = simulate(model, basis, lam, x0, n_output=201, sensitivity=False, method="Radau")
     assert [(s.wheel, s.mode) for s in refine.switches] == [(s.wheel, s.mode) for s in events.switches]
     np.testing.assert_allclose(
         [s.time for s in refine.switches], [s.time for s in events.switches], atol=1e-6

@@ -117,17 +117,14 @@ def test_friction_derivative_matches_finite_differences(surface_model):
 
 def test_less_friction_more_slip():
     """The same torques give larger slip on snow and ice than on dry asphalt."""
-    from slipplan.analysis.paper import PAPER_RUNS
-    from slipplan.model.basis import FourierBasis
     from slipplan.model.surfaces import SURFACES
     from slipplan.simulation.simulate import simulate
+    from tests.conftest import paper_problem
 
-    run = PAPER_RUNS["fig3"]
-    basis = FourierBasis(run.order, run.horizon)
-    lam = basis.repeat(run.lambda0_per_wheel)
+    fig3, _ = paper_problem("fig3")
     peak = {}
     for name in ("asphalt_dry", "snow", "ice"):
-        res = simulate(SlipModel(surface=SURFACES[name]), basis, lam, np.array(run.x0), n_output=201)
+        res = simulate(SlipModel(surface=SURFACES[name]), fig3.basis, fig3.lambda0, fig3.x0, n_output=201)
         after_start = res.t > 0.5  # the start-up transient from rest has s_L ~ 1 on every surface
         peak[name] = np.median(np.abs(res.s_long[after_start]))
     assert peak["snow"] > 2 * peak["asphalt_dry"]
@@ -142,7 +139,7 @@ def test_slips_at_rest_are_finite():
 
 def test_slips_follow_table1_written_with_the_slip_angle(surface_model):
     """Independent check of the unified formula: Table 1 branch by branch, with alpha from Sect. 4's atan2."""
-    from slipplan.model.dynamics import contact_point_velocities, lateral_slip_angles
+    from tests.reference import contact_point_velocities, lateral_slip_angles
 
     p = surface_model.pack()
     xs = random_states(np.random.default_rng(11), 3000, surface_model.robot.half_axle)

@@ -2,9 +2,11 @@ import math
 
 import pytest
 
+from slipplan.app.config import to_run_spec
+from slipplan.app.workflow import compose_run
 from slipplan.model.params import SlipModel
 from slipplan.model.robot import PIONEER_2DX
-from slipplan.model.surfaces import SURFACES, get_surface
+from slipplan.model.surfaces import SURFACES
 
 
 def test_table2_has_seven_surfaces_with_printed_values():
@@ -30,6 +32,7 @@ def test_default_wheel_load_is_half_the_weight():
     assert PIONEER_2DX.half_axle == 0.163
 
 
-def test_unknown_surface_names_the_allowed_ones():
-    with pytest.raises(KeyError, match="asphalt_dry"):
-        get_surface("gravel")
+@pytest.mark.parametrize("name", list(SURFACES))
+def test_every_surface_of_table2_is_a_config_option_with_its_values(name):
+    spec = to_run_spec(compose_run([f"surface={name}"]))
+    assert spec.problem.model.surface == SURFACES[name] and spec.problem.model.robot == PIONEER_2DX

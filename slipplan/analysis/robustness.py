@@ -1,4 +1,4 @@
-"""Open-loop robustness of a plan: its lambda driven on another surface or robot (issue 9).
+"""Open-loop robustness of a plan: its lambda driven on another surface or robot.
 
 A plan is a reference for a closed loop the paper leaves to later work; run
 open loop it shows how far the end point drifts when the model is wrong.
@@ -15,7 +15,7 @@ import numpy as np
 
 from slipplan.model.dynamics import output
 from slipplan.model.surfaces import SURFACES, Surface
-from slipplan.planning.plan import PlanningProblem
+from slipplan.planning.problem import PlanningProblem
 from slipplan.simulation.simulate import IntegratorOptions, simulate
 
 #: The parameter errors of the nominal surface and robot: name -> (what changes, factor or value).

@@ -6,14 +6,10 @@ import numpy as np
 import pandas as pd
 
 from slipplan.analysis.paper import TABLE3
-from slipplan.simulation.augmented import INTEGRAL_NAMES
+from slipplan.simulation.augmented import INTEGRAL_LABELS, INTEGRAL_NAMES
 
-LABELS = {
-    "energy_int": "1/2 int u^T u",
-    "slip_int": "int \\|A w_dot\\|^2",  # escaped: a bare | splits a Markdown cell
-    "motion_int": "int v^T v",
-    "smooth_int": "int v_dot^T v_dot",
-}
+#: The integrals' labels in a Markdown cell (a bare | would split the cell).
+LABELS = {key: label.replace("|", "\\|") for key, label in INTEGRAL_LABELS.items()}
 
 
 #: The integral each secondary task minimises.

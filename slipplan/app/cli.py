@@ -32,7 +32,7 @@ NO_RUN_FLAGS = ("help", "hydra_help", "version", "cfg", "info", "shell_completio
 def execute(spec: RunSpec, root: Path) -> Path:
     """Plan one run and store it under ``root/run_id``."""
     from slipplan.app.store import write_run
-    from slipplan.planning.plan import plan
+    from slipplan.planning import plan
 
     log.info("run %s: %s on %s, objective %s", spec.run_id, spec.scenario, spec.surface, spec.objective)
     result = plan(spec.problem, spec.options, n_output=spec.n_output)

@@ -1,10 +1,12 @@
 """Structured configs (the schema of conf/) and their conversion to the planner's types.
 
-This module, :mod:`slipplan.app.cli` and :mod:`slipplan.app.workflow` are the only ones
-that know Hydra/OmegaConf.  The schema takes its defaults from the core's own
-dataclasses, and the allowed values come from :mod:`slipplan.validation`, so
-neither is written twice.  ``to_run_spec`` validates everything before any
-computation and names a bad value by its full dotted key.
+Only :mod:`slipplan.app` knows Hydra/OmegaConf.  The schema takes its defaults from the core's
+own dataclasses, the allowed values come from :mod:`slipplan.validation`, and the ``surface``
+and ``robot`` config groups are registered from Table 2 and the robot registry of
+:mod:`slipplan.model`, so none of them is written twice.  Every planner key is the name of a
+field of :class:`~slipplan.planning.problem.PlannerOptions` or
+:class:`~slipplan.simulation.simulate.IntegratorOptions`.  ``to_run_spec`` validates
+everything before any computation and names a bad value by its full dotted key.
 """
 
 from __future__ import annotations
@@ -12,21 +14,21 @@ from __future__ import annotations
 import enum
 import hashlib
 import json
-from dataclasses import dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from slipplan.analysis.paper import LAMBDA0_FIG
 from slipplan.model.basis import FourierBasis
 from slipplan.model.params import FRICTION_TAILS, SlipModel
-from slipplan.model.robot import Robot
+from slipplan.model.robot import ROBOTS, Robot
 from slipplan.model.surfaces import SURFACES, Surface
+from slipplan.planning.methods import METHODS as PLANNER_METHODS
 from slipplan.planning.objectives import OBJECTIVES, make_task
-from slipplan.planning.plan import METHODS as PLANNER_METHODS
-from slipplan.planning.plan import STOP_RULES, PlannerOptions, PlanningProblem
+from slipplan.planning.plan import N_OUTPUT, validate
+from slipplan.planning.problem import STOP_RULES, PlannerOptions, PlanningProblem
 from slipplan.simulation.simulate import METHODS, IntegratorOptions
 from slipplan.validation import InvalidValue, check, check_each, require
 
@@ -94,9 +96,12 @@ class ObjectiveConf:
 
 @dataclass
 class BasisConf:
+    """lambda0 per wheel: ``lambda0_head``, then ``lambda0_tail`` for the rest (the paper's
+    (0.5, 0.01, 0.01, 0.001, ...) of Sect. 5 by default), or the whole vector in ``lambda0``."""
+
     order: int = MISSING
-    lambda0_head: list[float] = field(default_factory=lambda: list(LAMBDA0_FIG[:3]))
-    lambda0_tail: float = LAMBDA0_FIG[3]
+    lambda0_head: list[float] = field(default_factory=lambda: [0.5, 0.01, 0.01])
+    lambda0_tail: float = 0.001
     lambda0: list[float] | None = None  # the whole vector, overrides head/tail
 
 
@@ -108,7 +113,7 @@ class PlannerConf:
     stop_rule: StopRule = StopRule[_PLANNER.stop_rule]
     secondary_rtol: float = _PLANNER.secondary_rtol
     secondary_max_iter: int = _PLANNER.secondary_max_iter
-    max_run_s: float = _PLANNER.max_wall_s
+    max_run_s: float = _PLANNER.max_run_s
     method: Method = Method[_PLANNER.method]
     damping0: float = _PLANNER.damping0
     damping_factor: float = _PLANNER.damping_factor
@@ -118,8 +123,8 @@ class PlannerConf:
     rtol: float = _INTEGRATOR.rtol
     atol: float = _INTEGRATOR.atol
     max_steps: int = _INTEGRATOR.max_steps
-    max_simulation_s: float = _INTEGRATOR.max_wall_s
-    integrator: Integrator = Integrator[_INTEGRATOR.method]
+    max_simulation_s: float | None = _INTEGRATOR.max_simulation_s  # null: no time budget
+    integrator: Integrator = Integrator[_INTEGRATOR.integrator]
     fallback: Fallback = Fallback[_INTEGRATOR.fallback or "none"]
 
 
@@ -134,7 +139,7 @@ class SlipplanConf:
     planner: PlannerConf = MISSING
     experiment: str = ""  # preset name; empty for a run outside the presets
     output_root: str = "results/runs"
-    n_output: int = 401
+    n_output: int = N_OUTPUT
 
 
 SECTIONS = {
@@ -149,12 +154,18 @@ SECTIONS = {
 
 
 def register_configs() -> None:
-    ConfigStore.instance().store(name="slipplan_schema", node=SlipplanConf)
+    """The schema, and an option of the ``surface`` and ``robot`` groups per entry of the model registries."""
+    store = ConfigStore.instance()
+    store.store(name="slipplan_schema", node=SlipplanConf)
+    for name, surface in SURFACES.items():
+        store.store(group="surface", name=name, node=SurfaceConf(**asdict(surface)))
+    for name, robot in ROBOTS.items():
+        store.store(group="robot", name=name, node=RobotConf(**asdict(robot)))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RunSpec:
-    """Everything one planning run needs, in the planner's own types."""
+    """Everything one planning run needs, in the planner's own types (compared by identity)."""
 
     run_id: str
     experiment: str
@@ -209,18 +220,15 @@ def to_run_spec(cfg: DictConfig) -> RunSpec:
     d = run_config(cfg)
     extra = unknown_keys(d)
     require(not extra, extra[0] if extra else "", "no such setting (added with '+'?); nothing would read it")
-    sc, b, pl, md = d["scenario"], d["basis"], d["planner"], d["model"]
     check("n_output", d["n_output"])
-    require(
-        pl["method"] != "optimal" or d["objective"]["name"] != "none",
-        "planner.method",
-        "'optimal' needs a secondary objective: objective=energy or objective=slip",
-    )
-    require(isinstance(pl["decay"], list) and len(pl["decay"]) == 2, "planner.decay", "needs [g0, g1]")
-    gamma0, gamma1 = pl["decay"]
-    gamma1 = check("objective.decay1", d["objective"]["decay1"]) if gamma1 is None else gamma1
-    check_each("scenario.start_pose", sc["start_pose"], size=3)
-    check_each("scenario.start_velocity", sc["start_velocity"], size=5)
+    problem, options = planning_problem(d), planner_options(d)
+    validate(problem, options)
+    names = (d["experiment"], problem.model.surface.name, d["scenario"]["name"], d["objective"]["name"])
+    return RunSpec(run_id(cfg), *names, problem, options, d["n_output"], d)
+
+
+def slip_model(d: dict) -> SlipModel:
+    """The robot, the surface and the ``model`` section of the resolved config ``d``."""
     surface = Surface(**d["surface"])
     known = SURFACES.get(surface.name)
     for name in ("c1", "c2", "c3"):
@@ -230,54 +238,31 @@ def to_run_spec(cfg: DictConfig) -> RunSpec:
             f"{surface.name!r} is Table 2's surface with {name} = {getattr(known, name, None)}; "
             "give a custom surface its own surface.name",
         )
-    robot = Robot(**d["robot"])
-    model = SlipModel(
-        robot=robot,
-        surface=surface,
-        wheel_load=md["wheel_load"],
-        wheel_load_split=md["wheel_load_split"],
-        lateral_attenuation=md["lateral_attenuation"],
-        c4=md["c4"],
-        c5=md["c5"],
-        contact_speed_eps=md["contact_speed_eps"],
-        friction_tail=md["friction_tail"],
-        energy_weight=tuple(md["energy_weight"]),
-    )
+    md = dict(d["model"], energy_weight=tuple(d["model"]["energy_weight"]))
+    return SlipModel(robot=Robot(**d["robot"]), surface=surface, **md)
+
+
+def planning_problem(d: dict) -> PlanningProblem:
+    """The problem of the resolved config ``d``: model, start, target, basis, lambda0 and task."""
+    sc, b = d["scenario"], d["basis"]
+    check_each("scenario.start_pose", sc["start_pose"], size=3)
+    check_each("scenario.start_velocity", sc["start_velocity"], size=5)
+    model = slip_model(d)
     basis = FourierBasis(b["order"], sc["T"])
     x, y, th = sc["start_pose"]
-    x0 = np.array([x, y, robot.half_axle * th, 0.0, 0.0, *sc["start_velocity"]], dtype=float)
-    problem = PlanningProblem(
-        model,
-        x0,
-        np.asarray(check_each("scenario.target", sc["target"], size=3), dtype=float),
-        basis,
-        lambda0_vector(b, basis.n_per_input),
-        make_task(d["objective"]["name"], model.energy_weight),
-    )
-    options = PlannerOptions(
-        decay=(gamma0, gamma1),
-        tol=pl["tol"],
-        max_iter=pl["max_iter"],
-        stop_rule=pl["stop_rule"],
-        secondary_rtol=pl["secondary_rtol"],
-        secondary_max_iter=pl["secondary_max_iter"],
-        max_wall_s=pl["max_run_s"],
-        method=pl["method"],
-        damping0=pl["damping0"],
-        damping_factor=pl["damping_factor"],
-        damping_max=pl["damping_max"],
-        optimality_tol=pl["optimality_tol"],
-        optimizer_max_iter=pl["optimizer_max_iter"],
-        integrator=IntegratorOptions(
-            method=pl["integrator"],
-            rtol=pl["rtol"],
-            atol=pl["atol"],
-            max_steps=pl["max_steps"],
-            max_wall_s=pl["max_simulation_s"],
-            fallback=None if pl["fallback"] == "none" else pl["fallback"],
-        ),
-    )
-    return RunSpec(
-        run_id(cfg), d["experiment"], surface.name, sc["name"], d["objective"]["name"], problem, options,
-        d["n_output"], d,
-    )  # fmt: skip
+    x0 = np.array([x, y, model.robot.half_axle * th, 0.0, 0.0, *sc["start_velocity"]], dtype=float)
+    target = np.asarray(check_each("scenario.target", sc["target"], size=3), dtype=float)
+    task = make_task(d["objective"]["name"], model.energy_weight)
+    return PlanningProblem(model, x0, target, basis, lambda0_vector(b, basis.n_per_input), task)
+
+
+def planner_options(d: dict) -> PlannerOptions:
+    """The ``planner`` section of ``d``: each key is a field of PlannerOptions or of IntegratorOptions."""
+    pl = d["planner"]
+    require(isinstance(pl["decay"], list) and len(pl["decay"]) == 2, "planner.decay", "needs [g0, g1]")
+    gamma0, gamma1 = pl["decay"]
+    gamma1 = check("objective.decay1", d["objective"]["decay1"]) if gamma1 is None else gamma1
+    simulation = {f.name: pl[f.name] for f in fields(IntegratorOptions)}
+    simulation["fallback"] = None if pl["fallback"] == "none" else pl["fallback"]
+    own = {f.name: pl[f.name] for f in fields(PlannerOptions) if f.name not in ("decay", "simulation")}
+    return PlannerOptions(decay=(gamma0, gamma1), simulation=IntegratorOptions(**simulation), **own)

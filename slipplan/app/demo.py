@@ -1,27 +1,28 @@
-"""Simulate the Fig. 3 problem at the paper's lambda_0 and print the result (``python -m slipplan.app.demo``)."""
+"""Simulate the Fig. 3 problem at the paper's lambda_0 and print the result (``python -m slipplan.app.demo``).
+
+``make install`` runs it once, so that numba compiles the kernels into their on-disk cache.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from slipplan.analysis.paper import PAPER_RUNS
-from slipplan.model.basis import FourierBasis
-from slipplan.model.params import SlipModel
-from slipplan.model.surfaces import SURFACES
+from slipplan.app.config import to_run_spec
+from slipplan.app.workflow import compose_run
 from slipplan.simulation.simulate import simulate
 
 
 def main() -> None:
-    run = PAPER_RUNS["fig3"]
-    basis = FourierBasis(run.order, run.horizon)
-    lam = basis.repeat(run.lambda0_per_wheel)
-    model = SlipModel(surface=SURFACES[run.surface])
-    res = simulate(model, basis, lam, np.array(run.x0), n_output=401)
+    spec = to_run_spec(compose_run(["experiment=fig3"]))
+    p = spec.problem
+    res = simulate(p.model, p.basis, p.lambda0, p.x0, n_output=spec.n_output)
     np.set_printoptions(precision=5, suppress=True)
-    print(f"Fig. 3 problem at lambda_0 on {run.surface}, T = {run.horizon} s: {res.status} ({res.message})")
+    print(
+        f"Fig. 3 problem at lambda_0 on {spec.surface}, T = {p.basis.horizon} s: {res.status} ({res.message})"
+    )
     print(f"  x(T) = {res.x_final}")
     print(f"  integrals: {res.integrals}")
-    print(f"  {res.n_steps} steps, {len(res.switches)} switches, {res.wall_s * 1e3:.1f} ms")
+    print(f"  {res.n_steps} steps, {len(res.switches)} switches")
 
 
 if __name__ == "__main__":

@@ -21,9 +21,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from slipplan.app.atomic import write_atomic
-from slipplan.planning.plan import PlanResult
+from slipplan.model.dynamics import MODES as WHEEL_MODES
+from slipplan.planning.problem import PlanResult
 from slipplan.simulation.augmented import INTEGRAL_NAMES
-from slipplan.simulation.integrators.base import MODES as WHEEL_MODES
 
 PACKAGES = (
     "slipplan",
@@ -99,7 +99,7 @@ def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_ra
     """The final plan's trajectory in the paper's original coordinates (theta, phi_i in rad)."""
     tr = result.trajectory
     x, n = tr.x, tr.t.size
-    modes = np.where(tr.driving, "driving", "braking")
+    modes = np.asarray(WHEEL_MODES)[tr.driving.astype(int)]  # False: braking, True: driving
     cols = {
         "run_id": pd.Series([run_id] * n, dtype="string"),
         "t": tr.t,
@@ -135,13 +135,23 @@ def iterations_frame(run_id: str, result: PlanResult) -> pd.DataFrame:
     return df.astype({"run_id": "string", "k": "int64", "n_steps": "int64", "accepted": "bool"})
 
 
+#: The summary's text columns (every other column is a number, a flag or a list of numbers).
+SUMMARY_STRINGS = (
+    "run_id experiment surface scenario objective method stop_rule friction_tail status secondary_status "
+    "message warm_start".split()
+)
+
+
 def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
     """One row: what was asked, what came out, the four integrals of Table 3."""
+    row = {**_asked(spec), **_outcome(result)}
+    return pd.DataFrame([row]).astype(dict.fromkeys(SUMMARY_STRINGS, "string"))
+
+
+def _asked(spec) -> dict:
+    """The run's settings, as the summary stores them."""
     p, o = spec.problem, spec.options
-    integrals = (
-        result.trajectory.integrals if result.trajectory.success else dict.fromkeys(INTEGRAL_NAMES, np.nan)
-    )
-    row = {
+    return {
         "run_id": spec.run_id,
         "experiment": spec.experiment,
         "surface": spec.surface,
@@ -159,6 +169,14 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
         "x0": [float(v) for v in p.x0],
         "y_target": [float(v) for v in p.target],
         "lambda0": [float(v) for v in p.lambda0],
+    }
+
+
+def _outcome(result: PlanResult) -> dict:
+    """What the run returned: the plan, its status and error, and its trajectory's integrals."""
+    tr = result.trajectory
+    integrals = tr.integrals if tr.success else dict.fromkeys(INTEGRAL_NAMES, np.nan)
+    return {
         "lambda": [float(v) for v in result.lam],
         "y_final": [float(v) for v in result.y_final],
         "status": result.status.name,
@@ -168,33 +186,13 @@ def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
         "iterations": result.iterations,
         "final_error": result.final_error,
         **{k: float(integrals[k]) for k in INTEGRAL_NAMES},
-        "n_switches": len(result.trajectory.switches),
+        "n_switches": len(tr.switches),
         "n_fallbacks": result.n_fallbacks,
         "max_simulation_s": result.max_simulation_s,
         "warm_start": result.warm_start,
         "optimality": result.optimality,
         "wall_s": result.wall_s,
     }
-    df = pd.DataFrame([row])
-    return df.astype(
-        {
-            c: "string"
-            for c in (
-                "run_id",
-                "experiment",
-                "surface",
-                "scenario",
-                "objective",
-                "method",
-                "stop_rule",
-                "friction_tail",
-                "status",
-                "secondary_status",
-                "message",
-                "warm_start",
-            )
-        }
-    )
 
 
 def write_run(spec, result: PlanResult, root: Path) -> Path:

@@ -97,7 +97,8 @@ def cost_hint(cfg) -> float:
 
 def _conf_hash() -> str:
     h = hashlib.sha256()
-    code = [Path(__file__).with_name(f) for f in ("config.py", "workflow.py")]  # what expands a sweep
+    package = Path(__file__).resolve().parents[1]  # what expands a sweep: the config code and the
+    code = [package / f for f in ("app/config.py", "app/workflow.py", "model/surfaces.py", "model/robot.py")]
     for path in sorted(CONF_DIR.rglob("*.yaml")) + code:
         h.update(str(path.relative_to(CONF_DIR.parent)).encode())
         h.update(path.read_bytes())
@@ -123,11 +124,6 @@ def sweep_index(name: str) -> list[dict]:
     return index
 
 
-def sweep_runs(name: str) -> dict[str, list[str]]:
-    """run_id -> overrides for every run of a sweep."""
-    return {r["run_id"]: r["overrides"] for r in sweep_index(name)}
-
-
 def balanced_chunks(index: list[dict], n_chunks: int) -> list[list[dict]]:
     """Longest-processing-time-first assignment of runs to ``n_chunks`` jobs by cost hint."""
     heap = [(0.0, k) for k in range(n_chunks)]
@@ -137,3 +133,13 @@ def balanced_chunks(index: list[dict], n_chunks: int) -> list[list[dict]]:
         chunks[k].append(run)
         heapq.heappush(heap, (load + run["cost"], k))
     return [sorted(c, key=lambda r: r["index"]) for c in chunks if c]
+
+
+def experiment_spec(name: str, *overrides: str):
+    """The run of conf/experiment/<name>.yaml (with ``overrides``) in the planner's own types."""
+    return to_run_spec(compose_run([f"experiment={name}", *overrides]))
+
+
+def sweep_experiments(name: str) -> list[str]:
+    """The experiments of conf/sweep/<name>.yaml, in its order (the paper's twelve runs for ``paper``)."""
+    return [override_value(o, "experiment") for o in sweep_overrides(name)]

@@ -1,4 +1,4 @@
-"""Where the slip accrues (issue 12): S(t)/S(T) of the 0S rows and their task-priority runs."""
+"""Where the slip accrues: S(t)/S(T) of the 0S rows and their task-priority runs."""
 
 from __future__ import annotations
 

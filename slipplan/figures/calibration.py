@@ -1,13 +1,11 @@
-"""Calibration figure (issue 12): ratio to the paper of each integral and case against k_s."""
+"""Calibration figure: ratio to the paper of each integral and case against k_s."""
 
 from __future__ import annotations
 
 import pandas as pd
 
-from slipplan.analysis.calibration import CASES
-from slipplan.analysis.table3 import LABELS
 from slipplan.figures.style import caption, new_figure, save
-from slipplan.simulation.augmented import INTEGRAL_NAMES
+from slipplan.simulation.augmented import INTEGRAL_LABELS, INTEGRAL_NAMES
 
 TAIL_STYLE = {"saturate": "-", "zero": "--", "literal": ":"}
 C4_COLOR = {0.0: "tab:blue", 0.02: "tab:orange", 0.04: "tab:green"}
@@ -15,11 +13,12 @@ C4_COLOR = {0.0: "tab:blue", 0.02: "tab:orange", 0.04: "tab:green"}
 
 def calibration_figure(table: pd.DataFrame, out_stem) -> list[str]:
     """Rows: the four integrals; columns: the four 0S cases; one line per (tail, c4) against k_s."""
-    fig, ax = new_figure(4, 4, width=14, height=11)
+    cases = sorted(table["experiment"].unique())
+    fig, ax = new_figure(len(INTEGRAL_NAMES), len(cases), width=14, height=11)
     fig.subplots_adjust(hspace=0.5, wspace=0.3, bottom=0.08)
     for i, key in enumerate(INTEGRAL_NAMES):
-        for j, case in enumerate(CASES):
-            a = ax[4 * i + j]
+        for j, case in enumerate(cases):
+            a = ax[len(cases) * i + j]
             rows = table[table["experiment"] == case]
             for (tail, c4), grp in rows.groupby(["friction_tail", "c4"], sort=True):
                 grp = grp.sort_values("lateral_attenuation")
@@ -30,7 +29,7 @@ def calibration_figure(table: pd.DataFrame, out_stem) -> list[str]:
             values = rows[f"{key}_ratio"].where(rows["converged"]).dropna()
             if len(values) and values.max() / values.min() > 20:  # runaway literal-tail plans
                 a.set_yscale("log")
-            a.set_title(f"{case}: {LABELS[key].replace(chr(92), '')}", loc="left", fontsize=8)
+            a.set_title(f"{case}: {INTEGRAL_LABELS[key]}", loc="left", fontsize=8)
             a.set_xlabel("k_s")
             a.set_ylabel("ours / paper")
     ax[0].legend(fontsize=6, ncol=1)

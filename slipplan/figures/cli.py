@@ -20,6 +20,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--runs", nargs="*", help="run directories (for `slip_accrual`)")
     ap.add_argument("--out", required=True, help="output stem; .png and .pdf are written")
     args = ap.parse_args(argv)
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only, no display
     if args.figure == "calibration":
         import pandas as pd
 

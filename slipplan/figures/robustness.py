@@ -1,4 +1,4 @@
-"""The open-loop robustness figure: terminal position error of every paper plan (issue 9)."""
+"""The open-loop robustness figure: terminal position error of every paper plan."""
 
 from __future__ import annotations
 

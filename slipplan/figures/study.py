@@ -7,12 +7,11 @@ import pandas as pd
 
 from slipplan.figures.style import caption, new_figure, save
 from slipplan.model.surfaces import SURFACES
+from slipplan.simulation.augmented import INTEGRAL_LABELS, INTEGRAL_NAMES, INTEGRAL_UNITS
 
-PANELS = (  # one line per (objective, order), medians over converged runs
-    ("energy_int", "1/2 int u^T u [N^2 m^2 s]", True),
-    ("slip_int", "int |A w_dot|^2 [m^2/s]", True),
-    ("motion_int", "int v^T v [m^2/s]", False),
-    ("smooth_int", "int v_dot^T v_dot [m^2/s^3]", True),
+LOG_SCALE = {"energy_int": True, "slip_int": True, "motion_int": False, "smooth_int": True}
+PANELS = tuple(  # one line per (objective, order), medians over converged runs
+    (key, f"{INTEGRAL_LABELS[key]} [{INTEGRAL_UNITS[key]}]", LOG_SCALE[key]) for key in INTEGRAL_NAMES
 )
 METHOD_PANELS = (  # one line per planner.method
     ("iterations", "iterations (median)", False),

@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 WHEEL_COLORS = ("tab:blue", "tab:red")  # wheel 1 (right), wheel 2 (left)
 BASELINE_STYLE = dict(linestyle="--", alpha=0.7)  # the 0S run overlaid on a 0S+1S figure
-OPTIMUM_STYLE = dict(linestyle=":", linewidth=1.8)  # the optimal plan in the same basis (issue 9)
+OPTIMUM_STYLE = dict(linestyle=":", linewidth=1.8)  # the optimal plan in the same basis
 RC = {
     "figure.dpi": 110,
     "savefig.dpi": 120,

@@ -74,15 +74,6 @@ class FourierBasis:
         """P(t), shape (len(t), 2p + 1)."""
         return fourier_rows(np.atleast_1d(np.asarray(t, dtype=float)), self.order, self.omega)
 
-    def design_matrix(self, t: np.ndarray) -> np.ndarray:
-        """Ps(t), shape (len(t), m, s): u(t_j) = Ps(t_j) @ lambda."""
-        rows = self.rows(t)
-        n, b = rows.shape
-        ps = np.zeros((n, self.n_inputs, self.n_params))
-        for i in range(self.n_inputs):
-            ps[:, i, i * b : (i + 1) * b] = rows
-        return ps
-
     def controls(self, t: np.ndarray, lam: np.ndarray) -> np.ndarray:
         """u(t_j), shape (len(t), m)."""
         lam = self.check(lam)

@@ -29,7 +29,8 @@ from slipplan.model.slip import wheel_force, wheel_slip
 
 N_STATE = 10
 N_OUTPUT = 3
-WHEEL_SIGN = (1.0, -1.0)  # entry of A_iL on w3: + for wheel 1 (right), - for wheel 2 (left)
+#: The wheel modes of Table 1, in the order of the switching function's sign (<= 0, > 0).
+MODES = ("braking", "driving")
 
 
 @njit(cache=True)
@@ -40,18 +41,6 @@ def constraint_velocities(x, p):
     forward = c * x[5] + s * x[6]
     lateral = s * x[5] - c * x[6]
     return lateral, forward + x[7] - x[8], forward - x[7] - x[9]
-
-
-@njit(cache=True)
-def pfaffian(x, p):
-    """The 3x5 Pfaffian matrix A(w) of Eq. 48."""
-    th = x[2] / p[P_HALF_AXLE]
-    c, s = math.cos(th), math.sin(th)
-    a = np.zeros((3, 5))
-    a[0, 0], a[0, 1] = s, -c
-    a[1, 0], a[1, 1], a[1, 2], a[1, 3] = c, s, 1.0, -1.0
-    a[2, 0], a[2, 1], a[2, 2], a[2, 4] = c, s, -1.0, -1.0
-    return a
 
 
 @njit(cache=True)
@@ -137,16 +126,6 @@ def acceleration_and_jacobian(x, u, p):
 
 
 @njit(cache=True)
-def state_derivative(x, u, p):
-    """x_dot = f(x) + g(x) u (Eq. 11)."""
-    acc, _, _ = acceleration_and_jacobian(x, u, p)
-    out = np.empty(N_STATE)
-    out[:5] = x[5:]
-    out[5:] = acc
-    return out
-
-
-@njit(cache=True)
 def state_jacobian(x, u, p):
     """The exact 10x10 Jacobian d(f + g u)/dx (Eq. 17, A(t)); g is constant."""
     _, dth, dwd = acceleration_and_jacobian(x, u, p)
@@ -157,16 +136,6 @@ def state_jacobian(x, u, p):
         for j in range(5):
             a[5 + k, 5 + j] = dwd[k, j]
     return a
-
-
-@njit(cache=True)
-def control_matrix(p):
-    """g(x) = (0, P^-1 B), a constant 10x2 matrix (Eq. 11)."""
-    g = np.zeros((N_STATE, 2))
-    r = p[P_RADIUS]
-    g[8, 0] = r / p[P_WHEEL_INERTIA]
-    g[9, 1] = r / p[P_WHEEL_INERTIA]
-    return g
 
 
 @njit(cache=True)
@@ -211,20 +180,3 @@ def switching_function(x, p):
         u_f = a_long + v_roll
         out[i] = v_roll * u_f - (u_f * u_f + lateral * lateral + eps2)
     return out
-
-
-def contact_point_velocities(x: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(x_dot_i, y_dot_i) of the wheels' contact points, shape (2, 2) (Sect. 4).
-
-    (x1, y1) = (w1 + l sin th, w2 - l cos th) is wheel 1 (right), (x2, y2) = (w1 - l sin th, w2 + l cos th).
-    """
-    th = x[2] / p[P_HALF_AXLE]
-    c, s = math.cos(th), math.sin(th)
-    return np.array([[x[5] + c * x[7], x[6] + s * x[7]], [x[5] - c * x[7], x[6] - s * x[7]]])
-
-
-def lateral_slip_angles(x: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """alpha_i = w3/l - atan2(y_dot_i, x_dot_i), wrapped to (-pi, pi] (Sect. 4)."""
-    v = contact_point_velocities(x, p)
-    alpha = x[2] / p[P_HALF_AXLE] - np.arctan2(v[:, 1], v[:, 0])
-    return np.angle(np.exp(1j * alpha))

@@ -1,6 +1,6 @@
 """The slip model's parameters, and their packing into the flat array the kernels read.
 
-Every value the paper leaves open is a field here, with the default of READING.md.
+Every value the paper leaves open is a field here, with the default of docs/model.md.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from slipplan.model.robot import PIONEER_2DX, Robot
 from slipplan.model.surfaces import SURFACES, Surface
 from slipplan.validation import InvalidValue, check, check_each, require
 
-#: What the Burckhardt curve does past its maximum (READING.md, "turns negative").
+#: What the Burckhardt curve does past its maximum (docs/model.md, "turns negative").
 FRICTION_TAILS = ("saturate", "zero", "literal")
 
 #: Index of each packed parameter in the array the numba kernels receive.
@@ -49,13 +49,13 @@ class SlipModel:
     Attributes
     ----------
     wheel_load : float or None
-        F_Z [N], the mean normal force of a wheel; None means m g / 2 (READING.md).
+        F_Z [N], the mean normal force of a wheel; None means m g / 2 (docs/model.md).
     wheel_load_split : float
         The share of the total normal force on wheel 1 (right): wheel 1 carries
         2 F_Z split, wheel 2 carries 2 F_Z (1 - split); 0.5 is the symmetric robot.
     lateral_attenuation : float
-        k_s of Eq. 3; the paper gives (0.9, 0.95); 0.94 by the calibration criterion of the README
-        (READING.md's 0.9 was a starting point).
+        k_s of Eq. 3; the paper gives (0.9, 0.95); 0.94 by the calibration criterion of docs/calibration.md
+        (docs/model.md's 0.9 was a starting point).
     c4, c5 : float
         Extended Burckhardt factors of Eq. 5 [s/m] and [1/N^2]; 0 (off) by default.
     contact_speed_eps : float
@@ -74,7 +74,7 @@ class SlipModel:
     surface: Surface = field(default_factory=lambda: SURFACES["asphalt_dry"])
     wheel_load: float | None = None
     wheel_load_split: float = 0.5
-    lateral_attenuation: float = 0.94  # calibrated against Table 3 (README, issue 12)
+    lateral_attenuation: float = 0.94  # the calibration criterion's choice (docs/calibration.md; a test holds it)
     c4: float = 0.0
     c5: float = 0.0
     contact_speed_eps: float = 1e-8

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from slipplan.validation import check
 
-STANDARD_GRAVITY = 9.81  # m/s^2, as in READING.md (F_Z = m g / 2)
+STANDARD_GRAVITY = 9.81  # m/s^2, as in docs/model.md (F_Z = m g / 2)
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ class Robot:
 
     @property
     def static_wheel_load(self) -> float:
-        """F_Z = m g / 2 [N]: centre of mass at the axle midpoint (READING.md)."""
+        """F_Z = m g / 2 [N]: centre of mass at the axle midpoint (docs/model.md)."""
         return self.mass * STANDARD_GRAVITY / 2.0
 
 

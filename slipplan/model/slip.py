@@ -16,7 +16,7 @@ into the wheel frame; that is F = F_Z mu_Res/s_Res (k_s I + (1 - k_s) P_V) sigma
 P_V the projector onto V.  This reconstruction is the one for which the forces
 never do positive work (Fs^T w_dot <= 0): see tests/test_slip_physics.py.
 
-Regularisation at v_W = 0 (READING.md): v_W is replaced by
+Regularisation at v_W = 0 (docs/model.md): v_W is replaced by
 v_We = sqrt(v_W^2 + eps^2) and P_V by (V V^T + eps^2 e_f e_f^T) / v_We^2, so at
 rest the longitudinal direction is the wheel's own and the force still opposes
 the slip velocity; for v_W >> eps both are the paper's formulas.
@@ -29,6 +29,7 @@ import math
 from numba import njit
 
 from slipplan.model.params import (
+    FRICTION_TAILS,
     P_C1,
     P_C2,
     P_C3,
@@ -43,9 +44,8 @@ from slipplan.model.params import (
     P_WHEEL_LOAD,
 )
 
-TAIL_SATURATE = 0  # index of "saturate" in slipplan.model.FRICTION_TAILS
-TAIL_ZERO = 1
-TAIL_LITERAL = 2  # Eq. 4 as printed, negative past c1/c3: not dissipative there
+TAIL_SATURATE = FRICTION_TAILS.index("saturate")  # the packed P_TAIL of each friction tail
+TAIL_ZERO = FRICTION_TAILS.index("zero")  # (the third, "literal", is Eq. 4 as printed)
 SERIES_SWITCH = 1e-4  # below c2*s, (1 - exp(-x))/x by its Taylor series (error < 1e-17)
 
 

@@ -50,11 +50,3 @@ SURFACES: dict[str, Surface] = {
         Surface("ice", 0.05, 306.39, 0.0),
     )
 }
-
-
-def get_surface(name: str) -> Surface:
-    """Look a surface up by name, with the allowed names in the error."""
-    try:
-        return SURFACES[name]
-    except KeyError:
-        raise KeyError(f"unknown surface {name!r}; allowed: {', '.join(SURFACES)}") from None

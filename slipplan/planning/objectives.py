@@ -34,7 +34,7 @@ class EnergyTask:
 
     name = "energy"
 
-    def __init__(self, weight: tuple[float, float] = (1.0, 1.0)) -> None:
+    def __init__(self, weight: tuple[float, float]) -> None:
         self.weight = weight
 
     def value_and_jacobian(self, sim, basis, lam):
@@ -58,8 +58,8 @@ class SlipTask:
         return sim.integrals["slip_int"], sim.slip_jacobian
 
 
-def make_task(name: str, energy_weight: tuple[float, float] = (1.0, 1.0)) -> SecondaryTask | None:
-    """The task called ``name`` ("none", "energy" or "slip")."""
+def make_task(name: str, energy_weight: tuple[float, float]) -> SecondaryTask | None:
+    """The task called ``name`` ("none", "energy" or "slip"); ``energy_weight`` is the model's Gamma."""
     if name == "none":
         return None
     if name == "energy":

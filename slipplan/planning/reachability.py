@@ -1,4 +1,4 @@
-"""A friction bound on what a plan can reach in time T (issue 13).
+"""A friction bound on what a plan can reach in time T.
 
 The only horizontal forces on the platform are the wheels' slip reaction
 forces, each at most mu_max F_Z (Eqs. 3-5: mu_Res <= the Burckhardt curve's

@@ -1,0 +1,1 @@
+"""Simulation: the augmented system (state, variational equation, integrals), integrators, switches."""

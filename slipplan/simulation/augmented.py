@@ -22,6 +22,19 @@ from slipplan.model.params import P_GAMMA1, P_GAMMA2, P_HALF_AXLE, P_RADIUS, P_W
 
 N_INTEGRALS = 4
 INTEGRAL_NAMES = ("energy_int", "slip_int", "motion_int", "smooth_int")
+#: What each integral of Table 3 is (Eqs. 36, 37 and the paper's two motion measures), and its unit.
+INTEGRAL_LABELS = {
+    "energy_int": "1/2 int u^T u",
+    "slip_int": "int |A w_dot|^2",
+    "motion_int": "int v^T v",
+    "smooth_int": "int v_dot^T v_dot",
+}
+INTEGRAL_UNITS = {
+    "energy_int": "N^2 m^2 s",
+    "slip_int": "m^2/s",
+    "motion_int": "m^2/s",
+    "smooth_int": "m^2/s^3",
+}
 BAND = N_STATE - 1  # half bandwidth of the block-diagonal approximate Jacobian
 
 

@@ -8,8 +8,8 @@ This module holds what every backend shares: the tolerances, the output grid,
 switch location and the result.
 
 Every integration has a work budget (``max_steps``) and a wall-clock budget
-(``max_wall_s``; checked between the switch refinements and at every Radau
-call; inside one BDF or LSODA call only the step budget applies).  Nothing here
+(``max_simulation_s``; checked between the switch refinements and at every Radau
+call; inside one BDF or LSODA call only the step budget applies; None: no time budget).  Nothing here
 raises on an integration failure: the result's ``status`` (a
 :class:`SimulationStatus`) and ``message`` say what happened.  Invalid input
 (a NaN in lambda or x0, a wrong shape) raises :class:`~slipplan.validation.InvalidValue`.
@@ -18,73 +18,65 @@ raises on an integration failure: the result's ``status`` (a
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from slipplan.model.basis import FourierBasis
-from slipplan.model.dynamics import N_STATE, switching_function, wheel_slips
+from slipplan.model.dynamics import N_STATE, wheel_slips
 from slipplan.model.params import SlipModel
 from slipplan.simulation.augmented import INTEGRAL_NAMES, N_INTEGRALS, augmented_size
 from slipplan.simulation.integrators import METHODS as BACKENDS
-from slipplan.simulation.integrators import radau
-from slipplan.simulation.integrators.base import MODES, Attempt, BudgetExceeded, SimulationStatus, System
+from slipplan.simulation.integrators.base import Attempt, SimulationStatus, System
+from slipplan.simulation.switches import Switch, refine_switches
 from slipplan.validation import LIMITS, InvalidValue, check
 
 METHODS = tuple(BACKENDS)
 #: The sensitivity columns J and the slip task's gradient start at exactly 0; an absolute
 #: tolerance of atol on them kept LSODA in its Adams mode for 200,000 steps inside the
-#: start-up transient (issue 8's reproducer).  They are held to rtol and this multiple of atol.
+#: start-up transient (tests/test_failure_semantics.py's reproducer).  They are held to rtol and this multiple of atol.
 SENSITIVITY_ATOL_RATIO = 100.0
 
 
 @dataclass(frozen=True)
 class IntegratorOptions:
-    """Tolerances and budgets of the integrator.
+    """Tolerances and budgets of the integrator; each field is the config key ``planner.<field>``.
 
     ``rtol`` applies to every component of the augmented state, ``atol`` to the
     state and the integrals and ``SENSITIVITY_ATOL_RATIO * atol`` to the
     sensitivities.  ``max_steps`` bounds the steps of one integration and
-    ``max_wall_s`` its wall-clock time; ``method`` is the backend
-    (:data:`slipplan.simulation.integrators.METHODS`) and ``fallback`` is tried when it
+    ``max_simulation_s`` its wall-clock time (None: no time budget); ``integrator`` is the
+    backend (:data:`slipplan.simulation.integrators.METHODS`) and ``fallback`` is tried when it
     fails (None: no fallback).
     """
 
-    method: str = "BDF"
+    integrator: str = "BDF"
     rtol: float = 1e-8
     atol: float = 1e-10
     max_steps: int = 200_000
-    max_wall_s: float = 20.0
+    max_simulation_s: float | None = 20.0
     fallback: str | None = "Radau"
 
     def tightened(self, factor: float) -> IntegratorOptions:
-        """These options with rtol and atol times ``factor`` (rtol at least its lower limit).
+        """These options with rtol (at least its lower limit) and atol times ``factor``.
 
-        LSODA keeps its atol: a smaller one on the sensitivities brings back its stall of issue 8.
-        """
-        atol = self.atol if self.method == "LSODA" else self.atol * factor
+        A backend whose ``TIGHTENS_ATOL`` is false keeps its atol."""
+        backend = BACKENDS[self.integrator]
+        atol = self.atol * factor if backend.TIGHTENS_ATOL else self.atol
         return dataclasses.replace(self, rtol=max(self.rtol * factor, LIMITS["planner.rtol"].lo), atol=atol)
 
     def __post_init__(self) -> None:
         check("planner.rtol", self.rtol)
         check("planner.atol", self.atol)
         check("planner.max_steps", self.max_steps)
-        check("planner.max_simulation_s", self.max_wall_s)
-        if self.method not in METHODS:
-            raise InvalidValue(f"planner.integrator: must be one of {METHODS}, got {self.method!r}")
+        if self.max_simulation_s is not None:
+            check("planner.max_simulation_s", self.max_simulation_s)
+        if self.integrator not in METHODS:
+            raise InvalidValue(f"planner.integrator: must be one of {METHODS}, got {self.integrator!r}")
         if self.fallback not in (None, *METHODS):
             raise InvalidValue(f"planner.fallback: must be one of {METHODS} or null, got {self.fallback!r}")
-
-
-@dataclass(frozen=True)
-class Switch:
-    """A braking/driving switch of one wheel (Table 1)."""
-
-    time: float
-    wheel: int  # 1 = right, 2 = left (the paper's numbering)
-    mode: str  # the new mode, "braking" or "driving"
 
 
 @dataclass
@@ -138,7 +130,6 @@ def simulate(
     sensitivity: bool = True,
     options: IntegratorOptions = IntegratorOptions(),
     method: str | None = None,
-    switch_location: str = "refine",
     deadline: float | None = None,
 ) -> SimulationResult:
     """Simulate x from x0 over [0, T] under u = Ps lambda, with J(t) if ``sensitivity``.
@@ -151,34 +142,27 @@ def simulate(
         transient) and every braking/driving switch time.
     method : {"BDF", "LSODA", "Radau"}, optional
         The primary method instead of ``options.method``; on failure ``options.fallback`` is tried.
-    switch_location : {"refine", "events"}
-        "refine": each change of mode between two samples is located by Brent's
-        method on a local re-integration (a switch and its reversal inside one
-        sample interval are not seen).  "events": Radau's event location at
-        every step (sees every switch, about 5x slower).  Radau always uses events.
     deadline : float, optional
-        A time.perf_counter() value; the budget is the earlier of it and ``options.max_wall_s``.
+        A time.perf_counter() value; the budget is the earlier of it and ``options.max_simulation_s``.
     """
     lam = basis.check(lam)
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (N_STATE,) or not np.all(np.isfinite(x0)):
         raise InvalidValue(f"x0: must be 10 finite numbers, got {x0.tolist()}")
-    method = options.method if method is None else method
-    if method not in METHODS or switch_location not in ("refine", "events"):
-        raise InvalidValue(f"method: must be one of {METHODS}, got {method!r} / {switch_location!r}")
+    method = options.integrator if method is None else method
+    if method not in METHODS:
+        raise InvalidValue(f"method: must be one of {METHODS}, got {method!r}")
     n_sens = basis.n_params if sensitivity else 0
     z0 = np.zeros(augmented_size(n_sens))
     z0[:N_STATE] = x0
     start = time.perf_counter()
-    limit = start + options.max_wall_s
+    limit = math.inf if options.max_simulation_s is None else start + options.max_simulation_s
     system = System(
         model.pack(), lam, basis.order, basis.omega, n_sens, z0, options.rtol, _atol_vector(n_sens, options),
         options.max_steps, limit if deadline is None else min(limit, deadline),
     )  # fmt: skip
     dense = n_output > 0
     t_grid = _output_grid(basis.horizon, n_output) if dense else np.array([0.0, basis.horizon])
-    if switch_location == "events" and dense:
-        method = "Radau"
     attempt = _integrate(method, system, t_grid)
     used, fallback_from = method, None
     fallback = options.fallback
@@ -190,13 +174,14 @@ def simulate(
 
 
 def _integrate(method: str, system: System, t_grid: np.ndarray) -> Attempt:
-    """One backend over the grid; a dense grid also gets its switches (Radau: by events)."""
+    """One backend over the grid; a dense grid also gets its switches (by the backend, or refined)."""
+    backend = BACKENDS[method]
     dense = t_grid.size > 2
-    if method == "Radau":
-        return radau.integrate(system, system.z0, t_grid, events=dense)
-    attempt = BACKENDS[method](system, system.z0, t_grid)
+    if dense and backend.LOCATES_SWITCHES:
+        return backend.integrate_with_switches(system, system.z0, t_grid)
+    attempt = backend.integrate(system, system.z0, t_grid)
     if attempt.status is SimulationStatus.success and dense:
-        return _refine_switches(BACKENDS[method], system, attempt)
+        return refine_switches(backend.integrate, system, attempt)
     return attempt
 
 
@@ -206,65 +191,6 @@ START_UP_SAMPLES = 40  # geometric samples on [1e-9 s, 1e-2 T]: the start-up tra
 def _output_grid(horizon: float, n_output: int) -> np.ndarray:
     start_up = np.geomspace(1e-9, 1e-2 * horizon, START_UP_SAMPLES)
     return np.union1d(np.linspace(0.0, horizon, n_output), start_up)
-
-
-def _refine_switches(backend, system: System, attempt: Attempt) -> Attempt:
-    """Locate each mode change between samples by Brent's method on x(t), re-integrated locally.
-
-    The bracket's ends are the two samples themselves, so their signs always
-    differ; a failed local re-integration fails the whole simulation.
-    """
-    t_grid, z, p = attempt.t, attempt.z, system.p
-    g = np.array([switching_function(z[j, :N_STATE], p) for j in range(z.shape[0])])
-    drive = g > 0
-    found = []
-    for wheel in (0, 1):
-        for j in np.flatnonzero(drive[1:, wheel] != drive[:-1, wheel]):
-            t0, t1 = t_grid[j], t_grid[j + 1]
-            state_at = _local_states(backend, system, (t0, z[j]), (t1, z[j + 1]))
-
-            def g_at(t, wheel=wheel, state_at=state_at):
-                return switching_function(state_at(t)[:N_STATE], p)[wheel]
-
-            try:
-                ts = brentq(g_at, t0, t1, xtol=1e-12 * max(1.0, t1), rtol=1e-12)
-                found.append((ts, wheel + 1, MODES[int(drive[j + 1, wheel])], state_at(ts)))
-            except BudgetExceeded as stop:
-                return Attempt(t_grid, z, stop.status, f"switch location: {stop.status.value}")
-    if not found:
-        return attempt
-    t_all = np.concatenate([t_grid, [f[0] for f in found]])
-    z_all = np.concatenate([z, np.array([f[3] for f in found])])
-    order = np.argsort(t_all, kind="stable")
-    switches = sorted((float(f[0]), f[1], f[2]) for f in found)
-    return Attempt(t_all[order], z_all[order], attempt.status, attempt.message, attempt.stats, switches)
-
-
-def _local_states(backend, system: System, start: tuple, end: tuple):
-    """x(t) on the bracket [start[0], end[0]] by local re-integration, for Brent's method.
-
-    Each state is integrated from the latest state already known before t (the bracket's start or
-    an earlier evaluation), so Brent's iterates, which close in on the switch, each integrate a
-    short stretch, and a hard stretch early in the bracket (a wheel's stick on ice,
-    docs/integrators.md) is integrated once rather than at every iterate.
-    """
-    (t0, z0), (t1, z1) = start, end
-    known = {t0: z0}
-
-    def state_at(t):
-        if t <= t0 or t >= t1:
-            return z0 if t <= t0 else z1
-        if t not in known:
-            t_from = max(tk for tk in known if tk < t)
-            local = backend(system, known[t_from], np.array([t_from, t]))
-            if local.status is not SimulationStatus.success:
-                raise BudgetExceeded(local.status)
-            if time.perf_counter() > system.deadline:
-                raise BudgetExceeded(SimulationStatus.time_limit)
-            known[t] = local.z[-1]
-        return known[t]
-
-    return state_at
 
 
 def _result(basis, lam, system, attempt, n_sens, method, fallback_from, wall) -> SimulationResult:

@@ -1,0 +1,12 @@
+"""The planning methods, one module each, all with one signature (as the integrator backends).
+
+    iterate(run: Run, task: SecondaryTask | None) -> Ending      (slipplan.planning.run)
+
+``task`` is the problem's secondary task when its decay rate gamma1 is positive, else None; a
+module whose ``NEEDS_TASK`` is true minimises ``run.problem.task`` itself and needs one.  Adding
+a method is one module and one line here.
+"""
+
+from slipplan.planning.methods import ecsa, optimal, robust
+
+METHODS = {"ecsa": ecsa, "robust": robust, "optimal": optimal}

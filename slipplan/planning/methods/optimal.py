@@ -1,16 +1,18 @@
-"""The optimum in the same basis: min 1K(lambda) subject to k(x(T)) = y_d (issue 9).
+"""The optimum in the same basis: min 1K(lambda) subject to k(x(T)) = y_d (``planner.method=optimal``).
 
-``minimise_on_target`` is scipy's ``trust-constr`` (equality-constrained SQP
-with BFGS Hessians) fed the exact derivatives the simulation already has: the
-objective's gradient (Q lambda for the energy, int dH/dx J dt for the slip,
-Eq. 44) and the constraint Jacobian 0J = C J(T) (Eqs. 43, 45).  It knows
-nothing of the planner: the caller passes the two maps and reads back the
-optimizer's own first-order optimality measure (the infinity norm of the
-Lagrangian's gradient) beside the tolerance it was given.
+The optimizer is scipy's ``trust-constr`` (equality-constrained SQP with BFGS Hessians, or the
+objective's exact Hessian where it has one) fed the exact derivatives the simulation already
+has: the objective's gradient (Q lambda for the energy, int dH/dx J dt for the slip, Eq. 44)
+and the constraint Jacobian 0J = C J(T) (Eqs. 43, 45).  It starts from this config's ECSA plan
+under stop_rule "first" (robust's if ECSA does not converge), and the run converges when a
+re-simulation of its plan meets ``tol`` and the optimizer's first-order optimality measure (the
+infinity norm of the Lagrangian's gradient) is at most ``optimality_tol`` times the objective's
+gradient (inf-norm) at the warm start, within ``optimizer_max_iter`` iterations.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from collections.abc import Callable
@@ -19,11 +21,23 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import BFGS, NonlinearConstraint, minimize
 
+from slipplan.model.dynamics import output_matrix
+from slipplan.planning.methods import ecsa, robust
+from slipplan.planning.objectives import SecondaryTask
+from slipplan.planning.problem import Iteration, Status
+from slipplan.planning.run import Ending, Point, Run, evaluate
+
+NEEDS_TASK = True  # minimises the problem's secondary objective, whatever gamma1
+WARM_STARTS = {"ecsa": ecsa, "robust": robust}  # tried in turn, under stop_rule "first"
 RESTARTS = 3  # fresh starts of trust-constr after it stalls on its trust radius
+#: The optimizer's simulations have tolerances this much tighter than the run's: near the optimum its
+#: merit reductions fall below the default integration error of y(T), and trust-constr stalls on
+#: xtol (with BDF it did so in 1(b) until atol shrank too; see IntegratorOptions.tightened).
+OPTIMIZER_TOL_FACTOR = 1e-2
 
 
 class EvaluationFailed(Exception):
-    """Raised by the caller's maps when a simulation fails; ends the optimization."""
+    """Raised by the optimizer's maps when a simulation fails; ends the optimization."""
 
 
 @dataclass
@@ -50,6 +64,102 @@ class OptimizerResult:
         return not self.stopped and self.optimality <= self.gtol
 
 
+def iterate(run: Run, task: SecondaryTask | None) -> Ending:
+    """The optimum of the problem's secondary objective on the target, from the warm start."""
+    problem, options = run.problem, run.options
+    warm, source = _warm_start(run, task)
+    if warm.met is None:
+        run.closest = warm.closest
+        return (
+            Status.max_iterations,
+            None,
+            f"The warm start ({source}) did not converge; nothing to optimize.",
+        )
+    lam_w = warm.met[0]
+    run.iteration_options = options.simulation.tightened(OPTIMIZER_TOL_FACTOR)
+    start = evaluate(run, len(run.history), lam_w, problem.task)
+    if not isinstance(start, Point):
+        return Status.integrator_failure, None, f"The warm start's plan: {start.message}"
+    run.warm_start = f"{source} (stop_rule=first), {len(warm.history)} iterations, 1K = {start.value:.6g}"
+    point = _cached_points(run, start)
+    c = output_matrix(run.p)
+    found = minimise_on_target(
+        lambda lam: (point(lam).value, point(lam).j1),
+        lambda lam: (point(lam).e0, c @ point(lam).sim.jacobian),
+        lam_w,
+        gtol=options.optimality_tol * max(float(np.max(np.abs(start.j1))), 1e-300),
+        constraint_tol=0.1 * options.tol,
+        max_iter=options.optimizer_max_iter,
+        deadline=run.deadline,
+        hessian=getattr(problem.task, "hessian", lambda basis: None)(problem.basis),
+    )
+    previous = lam_w
+    for step in found.steps:
+        size = float(np.linalg.norm(step.lam - previous))
+        k = len(run.history)
+        run.history.append(
+            Iteration(k, step.violation, step.value, size, np.nan, 0, 0.0, optimality=step.optimality)
+        )
+        previous = step.lam
+    return _verify_optimum(run, found, start)
+
+
+def _warm_start(run: Run, task) -> tuple[Run, str]:
+    """This config's plan by each of WARM_STARTS under stop_rule 'first', until one converges."""
+    for name, method in WARM_STARTS.items():
+        options = dataclasses.replace(run.options, method=name, stop_rule="first")
+        warm = Run(run.problem, options, run.deadline)
+        method.iterate(warm, task)
+        run.absorb(warm)
+        if warm.met is not None:
+            break
+    return warm, name
+
+
+def _cached_points(run: Run, start: Point) -> Callable[[np.ndarray], Point]:
+    """lambda -> its evaluated iterate, simulating each new lambda once (the maps ask in pairs)."""
+    points: dict[bytes, Point] = {start.lam.tobytes(): start}
+
+    def point(lam):
+        if lam.tobytes() not in points:
+            pt = evaluate(run, len(run.history), lam.copy(), run.problem.task)
+            if not isinstance(pt, Point):
+                raise EvaluationFailed(pt.message)
+            points.clear()
+            points[lam.tobytes()] = pt
+        return points[lam.tobytes()]
+
+    return point
+
+
+def _verify_optimum(run: Run, found: OptimizerResult, start: Point) -> Ending:
+    """Re-simulate the optimizer's plan; keep it if it meets the target and beats the warm start."""
+    tol, k = run.options.tol, len(run.history)
+    check = evaluate(run, k, np.asarray(found.lam, dtype=float), run.problem.task)
+    run.consider(start.lam, start.err, start.y, k)
+    run.met = (start.lam.copy(), start.err, start.y, k)
+    what = f"Warm start: {run.warm_start}. Optimizer: {found.message.strip()}"
+    if not isinstance(check, Point) or not check.err < tol or check.value > start.value:
+        miss = (
+            check.message
+            if not isinstance(check, Point)
+            else f"|0e| = {check.err:.3g}, 1K = {check.value:.6g}"
+        )
+        return (
+            Status.max_iterations,
+            None,
+            f"{what} Its plan fails on re-simulation ({miss}); stored: the warm start.",
+        )
+    run.met = (check.lam.copy(), check.err, check.y, k)
+    run.optimality = found.optimality
+    measure = f"optimality {found.optimality:.3g} vs tolerance {found.gtol:.3g}"
+    if found.stopped == "time":
+        return Status.time_limit, None, f"{what} Stopped at planner.max_run_s; {measure}."
+    if not found.optimal:
+        return Status.not_optimal, None, f"{what} Target met on re-simulation, but {measure}."
+    return Status.converged, None, f"{what} Target met on re-simulation; {measure}."
+
+
 def minimise_on_target(
     objective: Callable[[np.ndarray], tuple[float, np.ndarray]],
     constraint: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
@@ -63,13 +173,12 @@ def minimise_on_target(
 ) -> OptimizerResult:
     """Minimise ``objective`` from ``lam0`` subject to ``constraint(lam)[0] = 0``.
 
-    ``objective(lam)`` returns (value, gradient), ``constraint(lam)`` returns
-    (residual, Jacobian); both may raise :class:`EvaluationFailed`.  ``hessian``, if
-    given, is the objective's exact Hessian (else a BFGS model).  trust-constr
-    stops when both its optimality measure and its constraint violation are
-    below ``gtol``; the residual is scaled by gtol / constraint_tol so that the
-    second test means max |residual| < constraint_tol (the optimality measure
-    does not depend on the scaling: the multipliers absorb it).
+    ``objective(lam)`` returns (value, gradient), ``constraint(lam)`` returns (residual,
+    Jacobian); both may raise :class:`EvaluationFailed`.  ``hessian``, if given, is the
+    objective's exact Hessian (else a BFGS model).  trust-constr stops when both its optimality
+    measure and its constraint violation are below ``gtol``; the residual is scaled by
+    gtol / constraint_tol so that the second test means max |residual| < constraint_tol (the
+    optimality measure does not depend on the scaling: the multipliers absorb it).
     """
     scale = gtol / constraint_tol
     steps: list[OptimizerStep] = []
@@ -82,8 +191,7 @@ def minimise_on_target(
         )
         if time.perf_counter() > deadline:
             stop["why"] = "time"
-            return True
-        return False
+        return bool(stop["why"])
 
     con = NonlinearConstraint(
         lambda lam: scale * constraint(lam)[0],
@@ -95,18 +203,7 @@ def minimise_on_target(
     lam, nit, res = np.asarray(lam0, dtype=float), 0, None
     try:
         for _ in range(RESTARTS + 1):  # a stall on the trust radius (xtol) restarts the BFGS model
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # "delta_grad == 0.0" from BFGS near the optimum
-                res = minimize(
-                    lambda lam: objective(lam)[0],
-                    lam,
-                    jac=lambda lam: objective(lam)[1],
-                    hess=hessian or BFGS(),
-                    method="trust-constr",
-                    constraints=[con],
-                    callback=callback,
-                    options={"gtol": gtol, "xtol": 1e-12, "maxiter": max(max_iter - nit, 1)},
-                )
+            res = _trust_constr(objective, con, lam, hessian, callback, gtol, max(max_iter - nit, 1))
             lam, nit = res.x, nit + int(res.nit)
             if res.status != 2 or stop["why"] or nit >= max_iter:  # 2: xtol
                 break
@@ -118,3 +215,19 @@ def minimise_on_target(
     return OptimizerResult(
         lam, float(res.fun), float(res.optimality), gtol, nit, res.message, stop["why"], steps
     )
+
+
+def _trust_constr(objective, constraint, lam, hessian, callback, gtol: float, max_iter: int):
+    with warnings.catch_warnings():
+        # BFGS skips its update where two iterates' gradients agree (near the optimum) and says so
+        warnings.filterwarnings("ignore", message="delta_grad == 0.0", category=UserWarning)
+        return minimize(
+            lambda lam: objective(lam)[0],
+            lam,
+            jac=lambda lam: objective(lam)[1],
+            hess=hessian or BFGS(),
+            method="trust-constr",
+            constraints=[constraint],
+            callback=callback,
+            options={"gtol": gtol, "xtol": 1e-12, "maxiter": max_iter},
+        )

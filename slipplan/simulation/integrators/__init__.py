@@ -2,11 +2,14 @@
 
     integrate(system: System, z0, t_out) -> Attempt
 
-``BDF`` (the default) runs its whole loop compiled; ``LSODA`` and ``Radau``
-call the compiled right-hand side from scipy.  Switch location and result assembly
-are in :mod:`slipplan.simulation.simulate`, apart from every backend.
+and two properties: ``LOCATES_SWITCHES`` (the module also has ``integrate_with_switches``,
+which finds the braking/driving switches itself; else :mod:`slipplan.simulation.switches`
+refines them after a dense integration) and ``TIGHTENS_ATOL`` (whether
+:meth:`~slipplan.simulation.simulate.IntegratorOptions.tightened` may shrink atol).
+``BDF`` (the default) runs its whole loop compiled; ``LSODA`` and ``Radau`` call the
+compiled right-hand side from scipy.  Adding a backend is one module and one line here.
 """
 
 from slipplan.simulation.integrators import bdf, lsoda, radau
 
-METHODS = {"BDF": bdf.integrate, "LSODA": lsoda.integrate, "Radau": radau.integrate}
+METHODS = {"BDF": bdf, "LSODA": lsoda, "Radau": radau}

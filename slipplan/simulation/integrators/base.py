@@ -7,8 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: The wheel modes of Table 1, in the order of the switching function's sign (<= 0, > 0).
-MODES = ("braking", "driving")
+from slipplan.model.dynamics import MODES  # noqa: F401  (re-exported: the modes of a located switch)
 
 
 class SimulationStatus(enum.Enum):
@@ -20,7 +19,7 @@ class SimulationStatus(enum.Enum):
     failed = "The integrator failed (step size too small, or a non-finite state)."
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class System:
     """The augmented system of one simulation (:mod:`slipplan.simulation.augmented`) and its budgets."""
 

@@ -39,6 +39,8 @@ ERROR_CONST = 1.0 / np.arange(1, MAX_ORDER + 2)
 SUCCESS, WORK_LIMIT, FAILED = 0, 1, 2
 EPS = np.finfo(np.float64).eps
 JACOBIAN_MAX_AGE = 20  # accepted steps between Jacobian evaluations (LSODE's msbp)
+LOCATES_SWITCHES = False  # dense grids get simulate's switch refinement
+TIGHTENS_ATOL = True  # the optimizer's tighter atol keeps it off its xtol stall (docs/integrators.md)
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)

@@ -2,7 +2,7 @@
 
 LSODA starts in its non-stiff Adams mode, and inside the stiff start-up
 transient its switch to BDF can fail: it then stalls at t < 0.1 s for its whole
-step budget (issue 8).  Which first steps lead there depends on lambda and the
+step budget.  Which first steps lead there depends on lambda and the
 output grid, so a stalled attempt is cut short and repeated from the next of
 ``FIRST_STEPS`` (a fixed sequence, so the results stay deterministic).
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.integrate import odeint
+from scipy.integrate import ODEintWarning, odeint
 
 from slipplan.simulation.augmented import BAND, augmented_jacobian_banded, augmented_rhs
 from slipplan.simulation.integrators.base import Attempt, SimulationStatus, System
@@ -21,6 +21,8 @@ from slipplan.simulation.integrators.base import Attempt, SimulationStatus, Syst
 #: time); each attempt but the last gets STALL_BUDGET of max_steps (a dense run needs < 5,000 steps).
 FIRST_STEPS = {"sparse": (0.0, 1e-10, 1e-12), "dense": (1e-10, 0.0, 1e-12)}
 STALL_BUDGET = 0.1
+LOCATES_SWITCHES = False  # dense grids get simulate's switch refinement
+TIGHTENS_ATOL = False  # a smaller atol on the sensitivities brings back the start-up stall
 
 
 def integrate(system: System, z0: np.ndarray, t_out: np.ndarray) -> Attempt:
@@ -41,7 +43,7 @@ def integrate(system: System, z0: np.ndarray, t_out: np.ndarray) -> Attempt:
 
 def _lsoda(system: System, z0, t_out, first_step: float = 0.0, max_steps: int | None = None) -> Attempt:
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the outcome is read from infodict below
+        warnings.simplefilter("ignore", ODEintWarning)  # the outcome is read from infodict below
         z, info = odeint(
             augmented_rhs,
             z0,

@@ -1,4 +1,4 @@
-"""Radau IIA (:func:`scipy.integrate.solve_ivp`), optionally with event location of the switches.
+"""Radau IIA (:func:`scipy.integrate.solve_ivp`); on a dense grid it locates the switches by events.
 
 A Python call per right-hand side; the step and time budgets are checked at every call.
 """
@@ -6,7 +6,6 @@ A Python call per right-hand side; the step and time budgets are checked at ever
 from __future__ import annotations
 
 import time
-import warnings
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -15,9 +14,21 @@ from slipplan.model.dynamics import N_STATE, switching_function
 from slipplan.simulation.augmented import augmented_jacobian_dense, augmented_rhs
 from slipplan.simulation.integrators.base import MODES, Attempt, BudgetExceeded, SimulationStatus, System
 
+LOCATES_SWITCHES = True  # integrate_with_switches: solve_ivp's event location at every step
+TIGHTENS_ATOL = True  # a tighter atol on the sensitivities is safe
 
-def integrate(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool = False) -> Attempt:
-    """z at every t_out from z0 at t_out[0]; with ``events``, also every switch (Attempt.switches)."""
+
+def integrate(system: System, z0: np.ndarray, t_out: np.ndarray) -> Attempt:
+    """z at every t_out from z0 at t_out[0]."""
+    return _solve(system, z0, t_out, events=False)
+
+
+def integrate_with_switches(system: System, z0: np.ndarray, t_out: np.ndarray) -> Attempt:
+    """z at every t_out and at every switch, with the list of switches (Attempt.switches)."""
+    return _solve(system, z0, t_out, events=True)
+
+
+def _solve(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool) -> Attempt:
     calls = [0]
     max_calls = 10 * system.max_steps
 
@@ -30,20 +41,18 @@ def integrate(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool = 
         return augmented_rhs(t, z, *args)
 
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sol = solve_ivp(
-                rhs,
-                (t_out[0], t_out[-1]),
-                z0,
-                method="Radau",
-                t_eval=t_out,
-                args=system.args,
-                rtol=system.rtol,
-                atol=system.atol,
-                jac=augmented_jacobian_dense,
-                events=_switch_events(system.p) if events else None,
-            )
+        sol = solve_ivp(
+            rhs,
+            (t_out[0], t_out[-1]),
+            z0,
+            method="Radau",
+            t_eval=t_out,
+            args=system.args,
+            rtol=system.rtol,
+            atol=system.atol,
+            jac=augmented_jacobian_dense,
+            events=_switch_events(system.p) if events else None,
+        )
     except BudgetExceeded as stop:
         return Attempt(t_out[:1], z0[None, :], stop.status, f"Radau: {stop.status.value}")
     stats = (0, int(sol.nfev), int(sol.njev))  # solve_ivp does not report its step count

@@ -1,0 +1,97 @@
+"""Levenberg-Marquardt on the endpoint map, with an acceptance test (``planner.method=robust``).
+
+A step lambda -= 0J^T (0G + mu I)^-1 0e is accepted only if |0e| does not grow (once the primary
+task is met: or stays below tol / 2).  mu = damping * trace(0G)/3 shrinks by ``damping_factor``
+after an accepted step and grows by it after a rejected one; past ``damping_max`` the run ends
+``infeasible``.  The secondary task's step goes through the damped null-space projector
+I - 0J^T (0G + mu I)^-1 0J (:func:`slipplan.planning.steps.task_priority_step`) and is dropped
+from a rejected trial first.  One record per simulation: its |0e|, the step and damping that
+produced its lambda, and whether it was accepted.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from slipplan.model.dynamics import output_matrix
+from slipplan.planning.objectives import SecondaryTask
+from slipplan.planning.problem import Status
+from slipplan.planning.run import Ending, Point, Run, evaluate, record
+from slipplan.planning.steps import task_priority_step
+
+NEEDS_TASK = False  # runs without a secondary objective
+LAMBDA_GROWTH = 1e3  # a trial |lambda| this many times max(|lambda0|, 1) is rejected unsimulated
+MIN_DAMPING = 1e-12  # the relative damping never shrinks below this
+
+
+def iterate(run: Run, task: SecondaryTask | None) -> Ending:
+    """Damped steps from ``problem.lambda0`` until |0e| < tol, the budget, or no step reduces |0e|."""
+    problem, options = run.problem, run.options
+    run.secondary_phase = options.stop_rule == "secondary" and task is not None
+    damping, k = options.damping0, 0
+    t_iter = time.perf_counter()
+    point = evaluate(run, 0, problem.basis.check(problem.lambda0).copy(), task)
+    if not isinstance(point, Point):
+        return run.ending(Status.integrator_failure, f"Iteration 0: {point.message}")
+    record(run, 0, point.err, point.value, 0.0, np.nan, point.sim, t_iter)
+    while True:
+        run.consider(point.lam, point.err, point.y, k)
+        if point.err < options.tol:
+            ending = run.at_target(point, k)
+            if ending is not None:
+                return ending
+        if k >= options.max_iter + (options.secondary_max_iter if run.met else 0):
+            return run.ending(Status.max_iterations, f"|0e| = {point.err:.3g} after {k} simulations.")
+        ending, point, k, damping = _accepted_step(run, point, k, damping, task)
+        if ending is not None:
+            return ending
+
+
+def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
+    """Trial steps from ``point`` until one is accepted: (None, new point, k, damping) or (ending, ...)."""
+    options = run.options
+    lam_scale = max(float(np.linalg.norm(run.problem.lambda0)), 1.0)
+    j0 = output_matrix(run.p) @ point.sim.jacobian
+    g = j0 @ j0.T
+    scale = max(float(np.trace(g)) / g.shape[0], 1e-300)
+    with_task = task is not None
+    while True:
+        if run.over_budget():
+            return (
+                run.ending(Status.time_limit, f"{options.max_run_s:g} s used by simulation {k}."),
+                point,
+                k,
+                0,
+            )
+        if damping > options.damping_max or not np.all(np.isfinite(g)):
+            return _no_step_reduces(run, point, k), point, k, damping
+        j1 = point.j1 if with_task else None
+        step = task_priority_step(j0, point.e0, j1, point.value, 1.0, options.decay[1], damping * scale)
+        k, t_iter = k + 1, time.perf_counter()
+        trial_lam = point.lam - step
+        grown = not np.linalg.norm(trial_lam) <= LAMBDA_GROWTH * lam_scale
+        trial = None if grown else evaluate(run, k, trial_lam, task)
+        met = run.met is not None
+        ok = isinstance(trial, Point) and (trial.err <= point.err or (met and trial.err < 0.5 * options.tol))
+        if isinstance(trial, Point):
+            it = record(
+                run, k, trial.err, trial.value, float(np.linalg.norm(step)), np.nan, trial.sim, t_iter
+            )
+            it.accepted, it.damping = ok, damping * scale
+        if ok:
+            return None, trial, k, max(damping / options.damping_factor, MIN_DAMPING)
+        if with_task:
+            with_task = False  # drop the secondary part of the trial step first
+        else:
+            damping *= options.damping_factor
+
+
+def _no_step_reduces(run: Run, point: Point, k: int) -> Ending:
+    return run.ending(
+        Status.infeasible,
+        f"No step reduces |0e| = {point.err:.3g} (the damping passed planner.damping_max after "
+        f"{k} simulations): the target is not reachable from here in this basis. Raise "
+        "scenario.T or basis.order, move scenario.target, or try another lambda0.",
+    )

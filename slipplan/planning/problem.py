@@ -1,0 +1,146 @@
+"""What a planning run is asked and what it returns (Sect. 3): the problem, the options, the result.
+
+The methods that solve a problem are in :mod:`slipplan.planning.methods`; :func:`slipplan.planning.plan`
+runs one of them.  Every type here is plain data.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipplan.model.basis import FourierBasis
+from slipplan.model.params import SlipModel
+from slipplan.planning.objectives import SecondaryTask
+from slipplan.simulation.simulate import IntegratorOptions, SimulationResult
+from slipplan.validation import InvalidValue, check, check_each, require
+
+STOP_RULES = ("first", "secondary")
+
+
+class Status(enum.Enum):
+    """Outcome of a planning run (or of its secondary phase); each value is its message."""
+
+    converged = "Converged: |y(T) - y_d| < tol."
+    max_iterations = (
+        "Reached max_iter before |y(T) - y_d| < tol; raise planner.max_iter or lower planner.decay."
+    )
+    singular = "The mobility matrix 0G = 0J 0J^T is singular; try another lambda0 or a larger basis.order."
+    integrator_failure = "The integrator failed; tighten planner.rtol/atol or check the start state."
+    diverged = "The error or lambda grew without bound; lower planner.decay (gamma0)."
+    time_limit = "The run used its time budget planner.max_run_s before it ended; raise it."
+    infeasible = "The target is out of reach: no plan in this basis gets there."
+    not_optimal = (
+        "The target is met, but the optimizer's first-order optimality measure stayed above its "
+        "tolerance; raise planner.optimizer_max_iter or planner.optimality_tol."
+    )
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """How the iteration runs and stops; each field is the config key ``planner.<field>``.
+
+    stop_rule : "first" stops at the first |0e| < tol (the paper's rule);
+        "secondary" keeps iterating Eq. 47 while |0e| < tol until the secondary
+        value's relative decrease per iteration is below ``secondary_rtol``
+        (or ``secondary_max_iter`` extra iterations).
+    max_run_s : the run's wall-clock budget, checked before every simulation.
+    method : a name of :data:`slipplan.planning.methods.METHODS`; "ecsa" iterates Eqs. 46/47 with
+        the fixed decay rates (the paper's), "robust" is Levenberg-Marquardt on the same endpoint
+        map (``damping0``, ``damping_factor``, ``damping_max``), "optimal" minimises the secondary
+        objective on the target (``optimality_tol``, ``optimizer_max_iter``); each module's
+        docstring says how.
+    simulation : the tolerances and budgets of every simulation (``planner.rtol`` ... in the config).
+    """
+
+    decay: tuple[float, float] = (0.5, 0.0)
+    tol: float = 1e-4
+    max_iter: int = 200
+    stop_rule: str = "first"
+    secondary_rtol: float = 1e-3
+    secondary_max_iter: int = 500
+    max_run_s: float = 60.0
+    method: str = "ecsa"
+    damping0: float = 1e-3
+    damping_factor: float = 10.0
+    damping_max: float = 1e8
+    optimality_tol: float = 1e-4
+    optimizer_max_iter: int = 500
+    simulation: IntegratorOptions = IntegratorOptions()
+
+    def __post_init__(self) -> None:
+        if self.stop_rule not in STOP_RULES:
+            raise InvalidValue(f"planner.stop_rule: must be one of {STOP_RULES}, got {self.stop_rule!r}")
+        require(len(self.decay) == 2, "planner.decay", f"needs [gamma0, gamma1], got {self.decay!r}")
+        check("planner.decay0", self.decay[0])
+        check("planner.decay1", self.decay[1])
+        for key in ("tol", "max_iter", "secondary_rtol", "secondary_max_iter", "max_run_s"):
+            check(f"planner.{key}", getattr(self, key))
+        for key in ("damping0", "damping_factor", "damping_max", "optimality_tol", "optimizer_max_iter"):
+            check(f"planner.{key}", getattr(self, key))
+
+
+@dataclass(frozen=True, eq=False)
+class PlanningProblem:
+    """Drive y = (x, y, theta) from k(x0) to ``target`` at time T (Sect. 3).
+
+    Compared by identity (it holds arrays).
+    """
+
+    model: SlipModel
+    x0: np.ndarray
+    target: np.ndarray
+    basis: FourierBasis
+    lambda0: np.ndarray
+    task: SecondaryTask | None = None
+
+    def __post_init__(self) -> None:
+        check_each("scenario.start_pose", [self.x0[0], self.x0[1], self.x0[2]], size=3)
+        check_each("scenario.start_velocity", list(self.x0[5:]), size=5)
+        check_each("scenario.target", list(self.target), size=3)
+        self.basis.check(self.lambda0)
+        check_each("basis.lambda0", list(self.lambda0))
+
+
+@dataclass
+class Iteration:
+    """One simulation with sensitivities: the iterate's errors and the step taken from it."""
+
+    k: int
+    error_norm: float
+    secondary_value: float
+    step_norm: float
+    cond_G: float
+    n_steps: int
+    wall_s: float
+    accepted: bool = True  # robust: False for a trial step that was rejected
+    damping: float = np.nan  # robust: the mu of the step taken from this iterate
+    optimality: float = np.nan  # optimal: the optimizer's first-order optimality measure
+
+
+@dataclass
+class PlanResult:
+    status: Status
+    lam: np.ndarray
+    iterations: int
+    final_error: float
+    y_final: np.ndarray
+    log: list[Iteration]
+    trajectory: SimulationResult | None
+    wall_s: float
+    secondary_status: Status | None = None  # why the secondary phase ended (None: no such phase)
+    detail: str = ""  # what happened, in words: the iteration, the integrator's message, ...
+    n_fallbacks: int = 0  # simulations that needed the fallback integrator
+    max_simulation_s: float = 0.0
+    warm_start: str = ""  # optimal: where the optimizer started
+    optimality: float = np.nan  # optimal: the optimizer's measure at the returned plan
+
+    @property
+    def converged(self) -> bool:
+        return self.status is Status.converged
+
+    @property
+    def message(self) -> str:
+        return f"{self.status.value} {self.detail}".strip()

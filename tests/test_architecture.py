@@ -1,0 +1,63 @@
+"""The package's layers, read from every module's imports: each imports only from the layers below it."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "slipplan"
+#: The layers, bottom first; a module may import from its own layer and the ones before it.
+#: ``app`` (Hydra, files) and ``figures`` (Parquet to plots) are peers: neither imports the other.
+LAYERS = {"validation": 0, "model": 1, "simulation": 2, "planning": 3, "analysis": 4, "app": 5, "figures": 5}
+NUMERICAL_CORE = ("model", "simulation", "planning")
+FORBIDDEN_IN_CORE = ("hydra", "omegaconf", "pandas", "matplotlib", "pyarrow")
+MODULES = sorted(p for p in PACKAGE.rglob("*.py") if p.parent != PACKAGE or p.name != "__init__.py")
+
+
+def layer_of(module: str) -> str:
+    """'slipplan.model.slip' -> 'model'; 'slipplan.validation' -> 'validation'."""
+    return module.split(".")[1]
+
+
+def imported_modules(source: str) -> list[str]:
+    """Every module ``source`` imports, anywhere in it (function-level imports included)."""
+    names = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            names += [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.append(node.module)
+    return names
+
+
+def violations(layer: str, source: str) -> list[str]:
+    """The imports of a module of ``layer`` that break the layering or, in the core, the library rule."""
+    found = []
+    for module in imported_modules(source):
+        if module.startswith("slipplan.") and layer_of(module) != layer:
+            if LAYERS[layer_of(module)] >= LAYERS[layer]:
+                found.append(module)
+        if layer in NUMERICAL_CORE and module.split(".")[0] in FORBIDDEN_IN_CORE:
+            found.append(module)
+    return found
+
+
+def own_layer(path: Path) -> str:
+    return path.relative_to(PACKAGE).parts[0].removesuffix(".py")
+
+
+def test_every_module_is_in_a_layer():
+    assert {own_layer(p) for p in MODULES} == set(LAYERS)
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_a_module_imports_only_from_its_layer_and_below_and_the_core_knows_no_hydra_pandas_or_plots(path):
+    assert violations(own_layer(path), path.read_text()) == []
+
+
+def test_the_layer_check_finds_an_upward_import_and_a_library_the_core_must_not_use():
+    source = "import numpy\nfrom slipplan.model.slip import wheel_force\n"
+    source += "def f():\n    from slipplan.planning.plan import plan\n    import pandas as pd\n"
+    assert violations("model", source) == ["slipplan.planning.plan", "pandas"]
+    assert violations("app", "from slipplan.figures.style import save") == ["slipplan.figures.style"]
+    assert violations("analysis", "import pandas\nfrom slipplan.planning import plan") == []
