@@ -127,9 +127,9 @@ def test_the_models_default_k_s_is_the_calibration_criterions_choice():
     for case in sorted({override_value(r, "experiment") for r in sweep_overrides("calibration")}):
         problem, options = paper_problem(case)
         for k_s in (float(v) for v in values["lateral_attenuation"]):
-            model = dataclasses.replace(problem.model, lateral_attenuation=k_s, c4=0.0, friction_tail="saturate")
-            res = plan(dataclasses.replace(problem, model=model), options)
             setting = {"lateral_attenuation": k_s, "c4": 0.0, "friction_tail": "saturate"}
+            model = dataclasses.replace(problem.model, **setting)
+            res = plan(dataclasses.replace(problem, model=model), options)
             rows.append({"experiment": case, **setting, "status": res.status.name, "converged": res.converged,
                          **res.trajectory.integrals})  # fmt: skip
     chosen = choose_setting(calibration_table(pd.DataFrame(rows)))

@@ -1,7 +1,5 @@
 """Hydra configs: every preset is the paper's run, sweeps expand, bad configs fail by key."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hydra.errors import ConfigCompositionException

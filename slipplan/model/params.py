@@ -74,7 +74,7 @@ class SlipModel:
     surface: Surface = field(default_factory=lambda: SURFACES["asphalt_dry"])
     wheel_load: float | None = None
     wheel_load_split: float = 0.5
-    lateral_attenuation: float = 0.94  # the calibration criterion's choice (docs/calibration.md; a test holds it)
+    lateral_attenuation: float = 0.94  # the calibration criterion's choice (docs/calibration.md)
     c4: float = 0.0
     c5: float = 0.0
     contact_speed_eps: float = 1e-8

@@ -36,7 +36,8 @@ from slipplan.validation import LIMITS, InvalidValue, check
 METHODS = tuple(BACKENDS)
 #: The sensitivity columns J and the slip task's gradient start at exactly 0; an absolute
 #: tolerance of atol on them kept LSODA in its Adams mode for 200,000 steps inside the
-#: start-up transient (tests/test_failure_semantics.py's reproducer).  They are held to rtol and this multiple of atol.
+#: start-up transient (the reproducer in tests/test_failure_semantics.py).  They are held to rtol and
+#: this multiple of atol.
 SENSITIVITY_ATOL_RATIO = 100.0
 
 

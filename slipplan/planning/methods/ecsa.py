@@ -3,7 +3,7 @@
     lambda_{k+1} = lambda_k - g0 0J^T 0G^-1 0e - g1 0P 1J^T 1G^-1 1e      (Eq. 47)
 
 with 0J = C(T) J(T) (Eqs. 43, 45), 0G = 0J 0J^T, 0P = I - 0J# 0J, 1G = 1J 1J^T and 1e = 1K;
-without a secondary task it is Eq. 46 (:func:`slipplan.planning.steps.task_priority_step`).
+without a secondary task it is Eq. 46 (:func:`slipplan.planning.steps.ecsa_step`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from slipplan.model.dynamics import output_matrix
 from slipplan.planning.objectives import SecondaryTask
 from slipplan.planning.problem import Status
 from slipplan.planning.run import Ending, Point, Run, evaluate, record
-from slipplan.planning.steps import SINGULAR_COND, mobility_condition, task_priority_step
+from slipplan.planning.steps import SINGULAR_COND, ecsa_step, mobility_condition
 
 NEEDS_TASK = False  # runs without a secondary objective (Eq. 46)
 DIVERGENCE_FACTOR = 1e3  # an error this many times the initial one counts as divergence
@@ -57,7 +57,7 @@ def iterate(run: Run, task: SecondaryTask | None) -> Ending:
         if not np.isfinite(cond) or cond > SINGULAR_COND:
             record(run, k, err, value, np.nan, cond, point.sim, t_iter)
             return run.ending(Status.singular, f"Iteration {k}: cond(0G) = {cond:.3g}.")
-        step = task_priority_step(j0, point.e0, point.j1, value, *options.decay)
+        step = ecsa_step(j0, point.e0, point.j1, value, options.decay)
         record(run, k, err, value, float(np.linalg.norm(step)), cond, point.sim, t_iter)
         lam = lam - step
         if not np.linalg.norm(lam) <= LAMBDA_GROWTH * lam_scale:

@@ -4,7 +4,7 @@ A step lambda -= 0J^T (0G + mu I)^-1 0e is accepted only if |0e| does not grow (
 task is met: or stays below tol / 2).  mu = damping * trace(0G)/3 shrinks by ``damping_factor``
 after an accepted step and grows by it after a rejected one; past ``damping_max`` the run ends
 ``infeasible``.  The secondary task's step goes through the damped null-space projector
-I - 0J^T (0G + mu I)^-1 0J (:func:`slipplan.planning.steps.task_priority_step`) and is dropped
+I - 0J^T (0G + mu I)^-1 0J (:func:`slipplan.planning.steps.damped_step`) and is dropped
 from a rejected trial first.  One record per simulation: its |0e|, the step and damping that
 produced its lambda, and whether it was accepted.
 """
@@ -19,7 +19,7 @@ from slipplan.model.dynamics import output_matrix
 from slipplan.planning.objectives import SecondaryTask
 from slipplan.planning.problem import Status
 from slipplan.planning.run import Ending, Point, Run, evaluate, record
-from slipplan.planning.steps import task_priority_step
+from slipplan.planning.steps import damped_step
 
 NEEDS_TASK = False  # runs without a secondary objective
 LAMBDA_GROWTH = 1e3  # a trial |lambda| this many times max(|lambda0|, 1) is rejected unsimulated
@@ -68,7 +68,7 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
         if damping > options.damping_max or not np.all(np.isfinite(g)):
             return _no_step_reduces(run, point, k), point, k, damping
         j1 = point.j1 if with_task else None
-        step = task_priority_step(j0, point.e0, j1, point.value, 1.0, options.decay[1], damping * scale)
+        step = damped_step(j0, point.e0, j1, point.value, options.decay[1], damping * scale)
         k, t_iter = k + 1, time.perf_counter()
         trial_lam = point.lam - step
         grown = not np.linalg.norm(trial_lam) <= LAMBDA_GROWTH * lam_scale
