@@ -11,7 +11,7 @@ from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES
 from slipplan.planning import plan
 from slipplan.simulation.augmented import augmented_size
-from slipplan.simulation.integrators import METHODS, bdf
+from slipplan.simulation.integrators import METHODS, bdf, bdf_newton
 from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, simulate
 from tests.conftest import paper_problem
 
@@ -47,10 +47,10 @@ def test_the_newton_update_solves_with_i_minus_c_a_in_every_block(seed, c, log_s
     a[5:] = rng.normal(size=(5, 10)) * 10.0**log_scale
     r = rng.normal(size=augmented_size(n_sens))
     newton = np.empty((2, 5, 5))
-    bdf._newton_matrix(a, c, newton)
+    bdf_newton.newton_matrix(a, c, newton)
     zero = np.zeros(r.size)
     dz = np.empty(r.size)
-    bdf._newton_update(zero, zero.copy(), zero.copy(), dz, -r, c, newton, np.ones(r.size), n_sens)
+    bdf_newton.newton_update(zero, zero.copy(), zero.copy(), dz, -r, c, newton, np.ones(r.size), n_sens)
     m = np.eye(10) - c * a
     for blk in range(n_sens + 1):
         block = slice(10 * blk, 10 * blk + 10)

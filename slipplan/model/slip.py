@@ -124,7 +124,9 @@ def wheel_force(a_long, a_lat, v_roll, v_cog, p, wheel=0):
     """Slip reaction force of one wheel in its (forward, right) frame (Eqs. 3, 6, 7).
 
     Returns (F_f, F_r, dF_f, dF_r) where dF_* are the partials with respect to
-    (a_long, a_lat, v_roll, v_cog), computed by forward-mode differentiation.
+    (a_long, a_lat, v_roll, v_cog), computed by forward-mode differentiation.  Kept whole: each
+    intermediate carries its gradient alongside (a chain of a dozen value-gradient pairs, read in
+    the order of Eqs. 2-7), and this runs at every right-hand side.
     """
     eps = p[P_EPS]
     k = p[P_LATERAL_ATTENUATION]

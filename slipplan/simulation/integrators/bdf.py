@@ -23,8 +23,9 @@ import numpy as np
 from numba import njit
 
 from slipplan.model.dynamics import N_STATE, state_jacobian
-from slipplan.simulation.augmented import N_INTEGRALS, augmented_rhs, augmented_rhs_into, control_vector
+from slipplan.simulation.augmented import augmented_rhs, augmented_rhs_into, control_vector
 from slipplan.simulation.integrators.base import Attempt, SimulationStatus, System
+from slipplan.simulation.integrators.bdf_newton import newton_matrix, newton_update, norm, weights
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 3  # LSODE's maxcor
@@ -41,75 +42,6 @@ EPS = np.finfo(np.float64).eps
 JACOBIAN_MAX_AGE = 20  # accepted steps between Jacobian evaluations (LSODE's msbp)
 LOCATES_SWITCHES = False  # dense grids get simulate's switch refinement
 TIGHTENS_ATOL = True  # the optimizer's tighter atol keeps it off its xtol stall (docs/integrators.md)
-
-
-@njit(cache=True, error_model="numpy", fastmath=True)
-def _group_mean_square(v, weight, lo, hi):
-    total = 0.0
-    for i in range(lo, hi):
-        r = v[i] * weight[i]
-        total += r * r
-    return total / (hi - lo) if hi > lo else 0.0
-
-
-@njit(cache=True, error_model="numpy")
-def _norm(v, weight, n_sens):
-    """The largest RMS of v * weight over the groups of z: x, J, the integrals, the slip gradient.
-
-    As CVODES combines the state's and the sensitivities' norms; one RMS over all of z
-    would let the 4 integrals' errors hide among the 10 s + 14 other components.
-    (One square root, of the largest mean square: the same number, as sqrt is monotone.)
-    """
-    q = N_STATE + N_STATE * n_sens
-    m = _group_mean_square(v, weight, 0, N_STATE)
-    m = max(m, _group_mean_square(v, weight, N_STATE, q))
-    m = max(m, _group_mean_square(v, weight, q, q + N_INTEGRALS))
-    return math.sqrt(max(m, _group_mean_square(v, weight, q + N_INTEGRALS, v.shape[0])))
-
-
-@njit(cache=True, error_model="numpy")
-def _weights(atol, rtol, z, weight):
-    for i in range(z.shape[0]):
-        weight[i] = 1.0 / (atol[i] + rtol * abs(z[i]))
-
-
-@njit(cache=True, error_model="numpy")
-def _newton_matrix(a, c, newton):
-    """The factors of I - c A that :func:`_newton_update` solves with, for A = [[0, I], [A21, A22]].
-
-    x = (w, w_dot), so the top half of every row block of A is (0, I) and I - c A has the 5 x 5
-    Schur complement S = I - c A22 - c^2 A21.  newton[0] = S^-1 (Gauss-Jordan elimination with
-    partial pivoting), newton[1] = c A21.
-    """
-    n = N_STATE // 2
-    w = np.empty((n, 2 * n))
-    for i in range(n):
-        for j in range(n):
-            w[i, j] = -c * a[n + i, n + j] - c * c * a[n + i, j]
-            w[i, n + j] = 0.0
-            newton[1, i, j] = c * a[n + i, j]
-        w[i, i] += 1.0
-        w[i, n + i] = 1.0
-    for k in range(n):
-        pk = k
-        for i in range(k + 1, n):
-            if abs(w[i, k]) > abs(w[pk, k]):
-                pk = i
-        if pk != k:
-            for j in range(2 * n):
-                w[k, j], w[pk, j] = w[pk, j], w[k, j]
-        inv = 1.0 / w[k, k]
-        for j in range(2 * n):
-            w[k, j] *= inv
-        for i in range(n):
-            if i != k:
-                f = w[i, k]
-                if f != 0.0:
-                    for j in range(k, 2 * n):
-                        w[i, j] -= f * w[k, j]
-    for i in range(n):
-        for j in range(n):
-            newton[0, i, j] = w[i, n + j]
 
 
 @njit(cache=True, error_model="numpy")
@@ -166,48 +98,16 @@ def _factor(error_norm, exponent):
 def _initial_step(t0, z0, f0, weight, model_args):
     """scipy's select_initial_step for a first-order method, on the controlled components."""
     p, lam, order, omega, n_sens = model_args
-    d0 = _norm(z0, weight, n_sens)
-    d1 = _norm(f0, weight, n_sens)
+    d0 = norm(z0, weight, n_sens)
+    d1 = norm(f0, weight, n_sens)
     h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
     f1 = augmented_rhs(t0 + h0, z0 + h0 * f0, p, lam, order, omega, n_sens)
-    d2 = _norm(f1 - f0, weight, n_sens) / h0
+    d2 = norm(f1 - f0, weight, n_sens) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
         h1 = (0.01 / max(d1, d2)) ** 0.5
     return min(100.0 * h0, h1)
-
-
-@njit(cache=True, error_model="numpy", fastmath=True)
-def _newton_update(f, z, d, dz, psi, c, newton, weight, n_sens):
-    """One Newton update dz = diag(M, ..., M, I)^-1 (c f - psi - d), added to z and d; returns |dz|.
-
-    M = I - c A acts on the state and on every column of J: with a block's residual (r1, r2)
-    split into its w and w_dot halves, M (a, b) = (r1, r2) is b = S^-1 (r2 + c A21 r1),
-    a = r1 + c b (:func:`_newton_matrix`).  The integrals' rows are the identity.  The norm is
-    :func:`_norm`'s (the largest RMS of the four groups).
-    """
-    n = N_STATE // 2
-    nz = z.shape[0]
-    for i in range(nz):
-        dz[i] = c * f[i] - psi[i] - d[i]
-    s_inv, c_a21 = newton[0], newton[1]
-    for blk in range(n_sens + 1):
-        o = N_STATE * blk
-        for i in range(n):  # r2 + c A21 r1, in place of r2
-            acc = dz[o + n + i]
-            for j in range(n):
-                acc += c_a21[i, j] * dz[o + j]
-            dz[o + n + i] = acc
-        t0, t1, t2, t3, t4 = dz[o + 5], dz[o + 6], dz[o + 7], dz[o + 8], dz[o + 9]  # in registers
-        for i in range(n):
-            b = s_inv[i, 0] * t0 + s_inv[i, 1] * t1 + s_inv[i, 2] * t2 + s_inv[i, 3] * t3 + s_inv[i, 4] * t4
-            dz[o + n + i] = b
-            dz[o + i] += c * b
-    for i in range(nz):
-        z[i] += dz[i]
-        d[i] += dz[i]
-    return _norm(dz, weight, n_sens)
 
 
 @njit(cache=True, error_model="numpy")
@@ -227,7 +127,7 @@ def _corrector(t_new, z_pred, psi, c, newton, weight, tol, rate, p, lam, order, 
     norm_old = 0.0
     for k in range(NEWTON_MAXITER):
         augmented_rhs_into(t_new, z, p, lam, order, omega, n_sens, f)
-        norm = _newton_update(f, z, d, dz, psi, c, newton, weight, n_sens)
+        norm = newton_update(f, z, d, dz, psi, c, newton, weight, n_sens)
         if not math.isfinite(norm) or (k > 0 and norm > 2.0 * norm_old):
             return False, k + 1, d, rate
         if k > 0:
@@ -242,6 +142,10 @@ def _corrector(t_new, z_pred, psi, c, newton, weight, tol, rate, p, lam, order, 
 def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, max_order):
     """Integrate the augmented system from t_out[0], returning z at every t_out.
 
+    One compiled loop, kept whole: its state (step, order, difference array, Newton matrix and
+    its c, Jacobian age, rate estimate) is a dozen variables that each piece of a split would
+    take and give back, and the loop reads top to bottom as scipy's BDF step does.
+
     The order stays at most ``max_order`` (<= MAX_ORDER; LSODE's maxord).
     Returns (z_out, status, steps, rhs calls, Jacobians), status SUCCESS, WORK_LIMIT or FAILED;
     rows of z_out past a failure are NaN.
@@ -253,7 +157,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
     t, t_end = t_out[0], t_out[-1]
     weight = np.empty(nz)
     f0 = augmented_rhs(t, z0, p, lam, order, omega, n_sens)
-    _weights(atol, rtol, z0, weight)
+    weights(atol, rtol, z0, weight)
     h_abs = _initial_step(t, z0, f0, weight, (p, lam, order, omega, n_sens))
     n_rhs, n_jac = 2, 1
     diffs = np.zeros((MAX_ORDER + 3, nz))
@@ -281,7 +185,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
         _predict(diffs, k_ord, z_pred, psi, atol, rtol, weight)
         c = h / ALPHA[k_ord]
         if c != m_c:
-            _newton_matrix(a, c, newton)
+            newton_matrix(a, c, newton)
             m_c = c
         tol = 0.5 / ((k_ord + 2) * ERROR_CONST[k_ord])  # the corrector's share of the error test
         ok, n_iter, d, rate = _corrector(
@@ -299,7 +203,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
                 n_equal = 0
             continue
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
-        error_norm = ERROR_CONST[k_ord] * _norm(d, weight, n_sens)
+        error_norm = ERROR_CONST[k_ord] * norm(d, weight, n_sens)
         if not math.isfinite(error_norm) or error_norm > 1.0:
             factor = MIN_FACTOR
             if math.isfinite(error_norm):
@@ -362,7 +266,7 @@ def _predict(diffs, k_ord, z_pred, psi, atol, rtol, weight):
     alpha = ALPHA[k_ord]
     for i in range(nz):
         psi[i] /= alpha
-    _weights(atol, rtol, z_pred, weight)
+    weights(atol, rtol, z_pred, weight)
 
 
 @njit(cache=True, error_model="numpy")
@@ -371,9 +275,9 @@ def _next_order(diffs, k_ord, max_order, error_norm, weight, n_sens, safety):
     factors = np.zeros(3)  # 0: order not available
     factors[1] = _factor(error_norm, k_ord + 1)
     if k_ord > 1:
-        factors[0] = _factor(ERROR_CONST[k_ord - 1] * _norm(diffs[k_ord], weight, n_sens), k_ord)
+        factors[0] = _factor(ERROR_CONST[k_ord - 1] * norm(diffs[k_ord], weight, n_sens), k_ord)
     if k_ord < max_order:
-        factors[2] = _factor(ERROR_CONST[k_ord + 1] * _norm(diffs[k_ord + 2], weight, n_sens), k_ord + 2)
+        factors[2] = _factor(ERROR_CONST[k_ord + 1] * norm(diffs[k_ord + 2], weight, n_sens), k_ord + 2)
     delta = int(np.argmax(factors)) - 1
     return k_ord + delta, min(MAX_FACTOR, safety * factors[delta + 1])
 
