@@ -25,7 +25,8 @@ REPEATS = int(os.environ.get("SLIPPLAN_BENCH_REPEATS", "7"))
 
 
 def paper_problem(name: str):
-    spec = experiment_spec(name)
+    """The paper's run ``name`` under the paper's stop rule 'first' (the energy presets stop by 'secondary')."""
+    spec = experiment_spec(name, "planner.stop_rule=first")
     return spec.problem, spec.options
 
 
