@@ -25,7 +25,7 @@ REPEATS = int(os.environ.get("SLIPPLAN_BENCH_REPEATS", "7"))
 
 
 def paper_problem(name: str):
-    """The paper's run ``name`` under the paper's stop rule 'first' (the energy presets stop by 'secondary')."""
+    """The paper's run ``name`` under the paper's stop rule 'first' (the energy presets use 'secondary')."""
     spec = experiment_spec(name, "planner.stop_rule=first")
     return spec.problem, spec.options
 
