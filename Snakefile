@@ -5,12 +5,22 @@ import os
 from pathlib import Path
 import sys
 
+from slipplan.app.integrity import remove_damaged
+from slipplan.app.resume import clear_stale_locks, outputs_of_missing_inputs, record_owner
+from slipplan.app.store import CHUNK_FILES, RUN_FILES  # what a stored chunk, and a run directory, holds
+from slipplan.app.config import ConfigError
+from slipplan.app.workflow import balanced_chunks, check_sweep, override_value, sweep_index
 from slipplan.figures.paper import FIGURE_RUNS
-from slipplan.app.store import RUN_FILES  # what a complete run directory holds
-from slipplan.app.workflow import balanced_chunks, override_value, sweep_index
 
 BIN = os.path.dirname(sys.executable)  # the environment snakemake runs in holds the slipplan commands
 SWEEP = config.get("sweep", "paper")  # conf/sweep/<SWEEP>.yaml; "ci" is a two-run test workflow
+STUDY = config.get("study_sweep", "study")  # `snakemake study` runs conf/sweep/<STUDY>.yaml by chunk
+try:
+    for name in (SWEEP, STUDY):
+        check_sweep(name)
+except ConfigError as err:
+    print(f"slipplan: invalid config: {err}", file=sys.stderr)
+    sys.exit(2)
 PAPER = sweep_index(SWEEP)  # [{index, run_id, overrides, cost}]
 RUN_OF = {override_value(r["overrides"], "experiment"): r["run_id"] for r in PAPER}  # experiment -> run_id
 # Each job is a new process (~3 s of imports), so the twelve runs go in a few cost-balanced jobs.
@@ -34,14 +44,21 @@ RUN_JOBS = (
     + [("optimum", "optimum", job) for job in balanced_chunks(OPTIMUM, 2)]
 )
 ALTERNATIVES = [f"results/runs/{r['run_id']}/summary.parquet" for r in STOP_RULE_RUNS + OPTIMUM]
-STUDY_CHUNKS = int(config.get("study_chunks", 24))
+STUDY_CHUNKS = int(config.get("study_chunks", 8))
+STUDY_FIGURE = "study_integrals" if STUDY == "study" else f"{STUDY}_integrals"
 CALIBRATION_CHUNKS = int(config.get("calibration_chunks", 8))
+CHUNKS_OF = {STUDY: STUDY_CHUNKS, "calibration": CALIBRATION_CHUNKS}
 FIGURE_CODE = sorted(str(p) for p in Path(workflow.basedir, "slipplan", "figures").glob("*.py"))
 # the figures whose runs this sweep has: all eight for the paper, fig10 for the `ci` sweep
 FIGURES = [f for f, runs in FIGURE_RUNS.items() if all(r in RUN_OF for r in runs if r)]
 
 wildcard_constraints:
     chunk=r"\d+",
+    sweep=r"[A-Za-z0-9_]+",
+
+
+onstart:
+    record_owner(Path(".snakemake"))
 
 
 def figure_inputs(figure):
@@ -72,8 +89,8 @@ for number, (label, sweep, job) in enumerate(RUN_JOBS):
     rule:
         name:
             f"{label}_runs_{number}"
-        output:
-            [f"results/runs/{r['run_id']}/{f}" for r in job for f in RUN_FILES],
+        output:  # update(): a rerun keeps the job's sound runs, and slipplan-batch redoes only the others
+            [update(f"results/runs/{r['run_id']}/{f}") for r in job for f in RUN_FILES],
         log:
             f"logs/runs/{label}_runs_{number}.log",
         conda:
@@ -186,24 +203,9 @@ rule calibration:
         "paper_figures/slip_accrual.png",
 
 
-rule calibration_chunk:
-    output:
-        "results/calibration/chunks/{chunk}.parquet",
-    log:
-        "logs/calibration/chunk_{chunk}.log",
-    conda:
-        "envs/slipplan.yaml"
-    params:
-        bin=BIN,
-        chunks=CALIBRATION_CHUNKS,
-    shell:
-        "{params.bin}/slipplan-batch --sweep calibration --chunk {wildcards.chunk} --chunks {params.chunks} "
-        "--summary-out {output} > {log} 2>&1"
-
-
 rule calibration_table:
     input:
-        expand("results/calibration/chunks/{chunk}.parquet", chunk=range(CALIBRATION_CHUNKS)),
+        expand("results/calibration/chunks/{chunk}/summary.parquet", chunk=range(CALIBRATION_CHUNKS)),
     output:
         "results/calibration.parquet",
         "results/calibration_scores.csv",
@@ -257,32 +259,32 @@ rule slip_accrual_figure:
 
 rule study:
     input:
-        "results/study/summary.parquet",
-        "paper_figures/study_integrals.png",
+        f"results/{STUDY}/summary.parquet",
+        f"paper_figures/{STUDY_FIGURE}.png",
 
 
-rule study_chunk:
+rule sweep_chunk:  # a chunk of a sweep stored by chunk (the study, the calibration): one table per kind
     output:
-        "results/study/chunks/{chunk}.parquet",
+        [f"results/{{sweep}}/chunks/{{chunk}}/{f}" for f in CHUNK_FILES],
     log:
-        "logs/study/chunk_{chunk}.log",
+        "logs/{sweep}/chunk_{chunk}.log",
     conda:
         "envs/slipplan.yaml"
     params:
         bin=BIN,
-        chunks=STUDY_CHUNKS,
+        chunks=lambda wildcards: CHUNKS_OF[wildcards.sweep],
     shell:
-        "{params.bin}/slipplan-batch --sweep study --chunk {wildcards.chunk} --chunks {params.chunks} "
-        "--summary-out {output} > {log} 2>&1"
+        "{params.bin}/slipplan-batch --sweep {wildcards.sweep} --chunk {wildcards.chunk} --chunks {params.chunks} "
+        "--chunk-out results/{wildcards.sweep}/chunks/{wildcards.chunk} > {log} 2>&1"
 
 
 rule study_summary:
     input:
-        expand("results/study/chunks/{chunk}.parquet", chunk=range(STUDY_CHUNKS)),
+        expand(f"results/{STUDY}/chunks/{{chunk}}/summary.parquet", chunk=range(STUDY_CHUNKS)),
     output:
-        "results/study/summary.parquet",
+        f"results/{STUDY}/summary.parquet",
     log:
-        "logs/study/summary.log",
+        f"logs/{STUDY}/summary.log",
     conda:
         "envs/slipplan.yaml"
     params:
@@ -293,11 +295,11 @@ rule study_summary:
 
 rule study_figure:
     input:
-        summary="results/study/summary.parquet",
+        summary=f"results/{STUDY}/summary.parquet",
         code=FIGURE_CODE,
     output:
-        png=report("paper_figures/study_integrals.png", category="Study"),
-        pdf="paper_figures/study_integrals.pdf",
+        png=report(f"paper_figures/{STUDY_FIGURE}.png", category="Study"),
+        pdf=f"paper_figures/{STUDY_FIGURE}.pdf",
     log:
         "logs/figures/study.log",
     conda:
@@ -305,4 +307,26 @@ rule study_figure:
     params:
         bin=BIN,
     shell:
-        "{params.bin}/slipplan-figure study --summary {input.summary} --out paper_figures/study_integrals > {log} 2>&1"
+        f"{{params.bin}}/slipplan-figure study --summary {{input.summary}} --out paper_figures/{STUDY_FIGURE} > {{log}} 2>&1"
+
+
+# --- resuming: last, once every rule is declared ------------------------------------------------
+def resume_here():
+    """A stale lock removed; every stored file checked, a damaged one deleted so that it is redone."""
+    for lock in clear_stale_locks(Path.cwd()):
+        print(f"slipplan: removed the lock of a workflow that no longer runs: {lock}", file=sys.stderr)
+    runs = [f"results/runs/{r['run_id']}/summary.parquet" for r in PAPER + STOP_RULE_RUNS + OPTIMUM]
+    aggregates = ["results/summary.parquet", "results/table3.parquet", "results/robustness.parquet",
+                  "results/calibration.parquet", f"results/{STUDY}/summary.parquet"]
+    chunks = [str(p) for p in Path("results").glob("*/chunks/*/summary.parquet")]
+    redo = "a run without --dry-run recomputes it" if workflow.dryrun else "it will be recomputed"
+    for path, why in remove_damaged(runs + aggregates + chunks, dry_run=workflow.dryrun):
+        print(f"slipplan: {path} is damaged ({why}); {redo}", file=sys.stderr)
+    edges = [(list(map(str, r.output)), list(map(str, r.input))) for r in workflow.rules if not r.has_wildcards()]
+    produced = lambda path: any(r.is_producer(path) for r in workflow.rules)
+    for path in outputs_of_missing_inputs(edges, produced, dry_run=workflow.dryrun):
+        print(f"slipplan: {path} depends on a file that is missing; {redo}", file=sys.stderr)
+
+
+if workflow.is_main_process:
+    resume_here()

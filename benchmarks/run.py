@@ -73,6 +73,50 @@ def cold_process_s(cache_dir: str | None) -> float:
     return time.perf_counter() - t
 
 
+def study_overhead(chunks: int = 24) -> dict[str, float]:
+    """Per run of the study: its share of composing the sweep, validating it, and storing it (chunk 0).
+
+    Planning is not counted: the chunk's runs are planned once, untimed, and stored (write_chunk) in a
+    temporary directory; validation is the median of a run's to_run_spec from the index's config.
+    """
+    from omegaconf import OmegaConf
+
+    from slipplan.app.config import run_config
+    from slipplan.app.store import provenance, write_chunk
+    from slipplan.app.workflow import compose_runs, sweep_overrides
+
+    runs = sweep_overrides("study")
+    start = time.perf_counter()
+    configs = [run_config(cfg) for cfg in compose_runs(runs)]
+    compose_ms = 1e3 * (time.perf_counter() - start) / len(runs)
+    chunk = configs[0::chunks]
+    validate = []
+    for config in chunk:
+        t = time.perf_counter()
+        to_run_spec(OmegaConf.create(config))
+        validate.append(1e3 * (time.perf_counter() - t))
+    specs = [to_run_spec(OmegaConf.create(c)) for c in chunk]
+    planned = [(spec, plan(spec.problem, spec.options, n_output=spec.n_output)) for spec in specs]
+    with tempfile.TemporaryDirectory() as out:
+        t = time.perf_counter()
+        write_chunk(planned, Path(out), provenance({"sweep": "study"}))
+        store_ms = 1e3 * (time.perf_counter() - t) / len(planned)
+    validate_ms = statistics.median(validate)
+    return {
+        "study_compose_per_run_ms": compose_ms,
+        "study_validate_per_run_ms": validate_ms,
+        "study_store_per_run_ms": store_ms,
+        "study_overhead_per_run_ms": compose_ms + validate_ms + store_ms,
+    }
+
+
+def new_process_s(args: list[str]) -> float:
+    """Wall time of a new ``slipplan`` process with ``args`` (a config error, --help)."""
+    t = time.perf_counter()
+    subprocess.run([str(Path(sys.executable).with_name("slipplan")), *args], capture_output=True, check=False)
+    return time.perf_counter() - t
+
+
 def with_integrator(options, method: str):
     return dataclasses.replace(options, simulation=dataclasses.replace(options.simulation, integrator=method))
 
@@ -111,6 +155,9 @@ def main() -> None:
     results["paper_runs_total_lsoda_s"] = median_time(
         lambda: [plan(p, o) for p, o in problems_lsoda], repeats=3
     )
+    results |= study_overhead()
+    results["cli_error_s"] = statistics.median(new_process_s(["surfce=snow"]) for _ in range(3))
+    results["cli_help_s"] = statistics.median(new_process_s(["--help"]) for _ in range(3))
     results["cold_process_cached_s"] = statistics.median(cold_process_s(None) for _ in range(3))
     with tempfile.TemporaryDirectory() as empty:
         results["cold_process_uncached_s"] = cold_process_s(empty)

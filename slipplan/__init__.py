@@ -19,7 +19,7 @@ from __future__ import annotations
 import importlib
 
 _PUBLIC = {
-    "plan": "slipplan.planning.plan",
+    "plan": "slipplan.planning.planner",
     "PlanningProblem": "slipplan.planning.problem",
     "PlannerOptions": "slipplan.planning.problem",
     "PlanResult": "slipplan.planning.problem",

@@ -71,8 +71,8 @@ LIMITS: dict[str, Interval] = {
     "scenario.target": Interval(-1e4, 1e4),  # m, m, rad
     "basis.order": Interval(0, 20, integer=True),
     "basis.lambda0": Interval(-1e4, 1e4),  # N m
-    "planner.decay0": Interval(0.0, 1.0, lo_open=True),  # gamma0: <= 1 never overshoots (Eq. 13)
-    "planner.decay1": Interval(0.0, 10.0),  # gamma1 (the paper's largest: 2.5)
+    "planner.decay[0]": Interval(0.0, 1.0, lo_open=True),  # gamma0: <= 1 never overshoots (Eq. 13)
+    "planner.decay[1]": Interval(0.0, 10.0),  # gamma1 (the paper's largest: 2.5)
     "planner.tol": Interval(1e-10, 1.0),
     "planner.max_iter": Interval(1, 1e5, integer=True),
     "planner.secondary_rtol": POSITIVE_SMALL,
@@ -85,11 +85,12 @@ LIMITS: dict[str, Interval] = {
     "planner.damping0": Interval(1e-12, 1e3),  # robust: initial mu / (trace(0G) / 3)
     "planner.damping_factor": Interval(1.5, 1e3),  # robust: mu grows by it on a rejected step
     "planner.damping_max": Interval(1.0, 1e16),  # robust: beyond it no step reduces |0e|: infeasible
+    "planner.trust_radius": Interval(1e-3, 1e3),  # robust: |dlambda| <= trust_radius max(|lambda|, 1)
     "planner.optimality_tol": Interval(1e-12, 1.0),  # optimal: relative to the gradient at the warm start
     "planner.optimizer_max_iter": Interval(1, 1e5, integer=True),  # optimal
     "n_output": Interval(2, 1e5, integer=True),
 }
-LIMITS["objective.decay1"] = LIMITS["planner.decay1"]  # the objective's own gamma1 (planner.decay[1] null)
+LIMITS["objective.decay1"] = LIMITS["planner.decay[1]"]  # the objective's own gamma1 (planner.decay[1] null)
 LIMITS["basis.lambda0_head"] = LIMITS["basis.lambda0_tail"] = LIMITS["basis.lambda0"]
 
 

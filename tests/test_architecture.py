@@ -8,7 +8,16 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "slipplan"
 #: The layers, bottom first; a module may import from its own layer and the ones before it.
 #: ``app`` (Hydra, files) and ``figures`` (Parquet to plots) are peers: neither imports the other.
-LAYERS = {"validation": 0, "model": 1, "simulation": 2, "planning": 3, "analysis": 4, "app": 5, "figures": 5}
+LAYERS = {
+    "validation": 0,  # the allowed values of every setting
+    "registry": 0,  # name -> module registries that import on first use
+    "model": 1,
+    "simulation": 2,
+    "planning": 3,
+    "analysis": 4,
+    "app": 5,
+    "figures": 5,
+}
 NUMERICAL_CORE = ("model", "simulation", "planning")
 FORBIDDEN_IN_CORE = ("hydra", "omegaconf", "pandas", "matplotlib", "pyarrow")
 MODULES = sorted(p for p in PACKAGE.rglob("*.py") if p.parent != PACKAGE or p.name != "__init__.py")
@@ -57,7 +66,7 @@ def test_a_module_imports_only_from_its_layer_and_below_and_the_core_knows_no_hy
 
 def test_the_layer_check_finds_an_upward_import_and_a_library_the_core_must_not_use():
     source = "import numpy\nfrom slipplan.model.slip import wheel_force\n"
-    source += "def f():\n    from slipplan.planning.plan import plan\n    import pandas as pd\n"
-    assert violations("model", source) == ["slipplan.planning.plan", "pandas"]
+    source += "def f():\n    from slipplan.planning.planner import plan\n    import pandas as pd\n"
+    assert violations("model", source) == ["slipplan.planning.planner", "pandas"]
     assert violations("app", "from slipplan.figures.style import save") == ["slipplan.figures.style"]
     assert violations("analysis", "import pandas\nfrom slipplan.planning import plan") == []

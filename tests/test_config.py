@@ -128,3 +128,15 @@ def test_an_objective_brings_its_papers_decay_rate_unless_one_is_given(objective
     assert spec.options.decay == (0.5, gamma1)
     spec = to_run_spec(compose_run([f"objective={objective}", "planner.decay=[0.4,0.2]"]))
     assert spec.options.decay == (0.4, 0.2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sweep", ["study", "paper", "optimum"])
+def test_composing_a_sweep_once_gives_every_run_the_config_of_its_own_compose(sweep):
+    """compose_runs (one compose per group option) against compose_run (Hydra, run by run), on every run."""
+    from slipplan.app.config import run_config
+    from slipplan.app.workflow import compose_runs
+
+    runs = sweep_overrides(sweep)
+    for overrides, cfg in zip(runs, compose_runs(runs), strict=True):
+        assert run_config(cfg) == run_config(compose_run(overrides)), overrides

@@ -31,7 +31,7 @@ SCALAR_KEYS = [
     k
     for k in LIMITS
     if k.split(".")[0] in ("robot", "surface", "model", "scenario", "basis", "planner", "n_output")
-    and k not in ("planner.decay0", "planner.decay1", "model.energy_weight", "model.wheel_load")
+    and k not in ("planner.decay[0]", "planner.decay[1]", "model.energy_weight", "model.wheel_load")
     and not k.startswith(("scenario.start", "scenario.target", "basis.lambda0"))
 ]
 ODD_NUMBERS = st.one_of(
@@ -344,7 +344,7 @@ def test_a_failed_run_stores_its_smallest_error_iterate_and_says_so():
     problem, opts = paper_problem("fig3")
     res = plan(problem, PlannerOptions(decay=opts.decay, max_iter=3))
     assert res.status is Status.max_iterations
-    assert res.final_error == min(it.error_norm for it in res.log)
+    assert res.iterate_error == min(it.error_norm for it in res.log)
     assert "Stored: iteration 3" in res.message
 
 

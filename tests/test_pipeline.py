@@ -8,7 +8,8 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from slipplan.app.store import ITERATION_COLUMNS, TRAJECTORY_COLUMNS, read_provenance
+from slipplan.app.integrity import read_provenance
+from slipplan.app.store import ITERATION_COLUMNS, TRAJECTORY_COLUMNS
 
 BIN = Path(sys.executable).parent
 QUICK = ["experiment=table3_2b", "n_output=101"]

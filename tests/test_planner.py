@@ -122,7 +122,8 @@ def test_every_status_message_names_only_config_keys_that_exist():
         for section, key in re.findall(r"\b(\w+)\.(\w+)\b", status.value):
             assert key in {f.name for f in fields(SECTIONS[section])}, (status.name, section, key)
     named = {s.name for s in Status if re.search(r"\b(planner|basis|scenario)\.\w+", s.value)}
-    assert set(Status.__members__) - named == {"converged", "infeasible"}  # infeasible: its detail says
+    # infeasible's detail says what to change; diverged's advice is the method's (planning.methods.*.ADVICE)
+    assert set(Status.__members__) - named == {"converged", "infeasible", "diverged"}
 
 
 @pytest.mark.parametrize("name", list(PAPER_EXPERIMENTS))

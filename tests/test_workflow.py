@@ -43,6 +43,7 @@ def small_workflow(tmp_path_factory):
     code (the figure rules track the figure code beside the Snakefile), in a temporary directory."""
     work = tmp_path_factory.mktemp("workflow")
     shutil.copy(REPO / "Snakefile", work / "Snakefile")
+    shutil.copytree(REPO / "profiles" / "default", work / "profiles" / "default")
     shutil.copytree(REPO / "slipplan" / "figures", work / "slipplan" / "figures")
     shutil.copytree(REPO / "envs", work / "envs")
     targets = ["results/summary.parquet", "paper_figures/fig10.png"]

@@ -15,7 +15,8 @@ import pandas as pd
 
 from slipplan.analysis.table3 import comparison, to_markdown
 from slipplan.app.atomic import write_atomic
-from slipplan.app.store import provenance, read_provenance, write_parquet
+from slipplan.app.integrity import read_provenance
+from slipplan.app.store import provenance, write_parquet
 
 
 def combine(paths: list[str]) -> pd.DataFrame:
@@ -72,11 +73,10 @@ def main(argv: list[str] | None = None) -> None:
 
         table = calibration_table(combine(args.inputs))
         prefix = Path(args.out_prefix)
-        write_parquet(table, prefix.with_suffix(".parquet"), inputs_provenance(args.inputs))
         ranked = scores(table).sort_values("worst_log_slip_ratio")
-        write_atomic(
-            prefix.with_name(prefix.name + "_scores.csv"), lambda tmp: ranked.to_csv(tmp, index=False)
-        )
+        csv = prefix.with_name(prefix.name + "_scores.csv")
+        write_atomic(csv, lambda tmp: ranked.to_csv(tmp, index=False))
+        write_parquet(table, prefix.with_suffix(".parquet"), inputs_provenance(args.inputs), vouch_for=[csv])
     elif args.cmd == "robustness":
         paths = [str(Path(d) / "summary.parquet") for d in args.runs]
         write_parquet(robustness_table(args.runs), Path(args.out), inputs_provenance(paths))
@@ -87,11 +87,13 @@ def main(argv: list[str] | None = None) -> None:
         alternatives = combine(args.alternatives) if args.alternatives else None
         table = comparison(pd.read_parquet(args.summary), alternatives)
         prefix = Path(args.out_prefix)
+        csv, md = prefix.with_suffix(".csv"), prefix.with_suffix(".md")
+        write_atomic(csv, lambda tmp: table.to_csv(tmp, index=False))
+        write_atomic(md, lambda tmp: Path(tmp).write_text(to_markdown(table)))
+        meta = inputs_provenance([args.summary, *args.alternatives])
         write_parquet(
-            table, prefix.with_suffix(".parquet"), inputs_provenance([args.summary, *args.alternatives])
-        )
-        write_atomic(prefix.with_suffix(".csv"), lambda tmp: table.to_csv(tmp, index=False))
-        write_atomic(prefix.with_suffix(".md"), lambda tmp: Path(tmp).write_text(to_markdown(table)))
+            table, prefix.with_suffix(".parquet"), meta, vouch_for=[csv, md]
+        )  # last: vouches for both
 
 
 if __name__ == "__main__":

@@ -30,13 +30,17 @@ NO_RUN_FLAGS = ("help", "hydra_help", "version", "cfg", "info", "shell_completio
 
 
 def execute(spec: RunSpec, root: Path) -> Path:
-    """Plan one run and store it under ``root/run_id``."""
+    """Plan one run and store it under ``root/run_id`` (the root is checked first, before any planning)."""
     from slipplan.app.store import write_run
     from slipplan.planning import plan
 
+    check_writable(root)
     log.info("run %s: %s on %s, objective %s", spec.run_id, spec.scenario, spec.surface, spec.objective)
     result = plan(spec.problem, spec.options, n_output=spec.n_output)
-    out = write_run(spec, result, root)
+    try:
+        out = write_run(spec, result, root)
+    except OSError as err:  # a full disk: the summary, written last, is not there, so the run is incomplete
+        _exit_io(f"could not store run {spec.run_id} in {root / spec.run_id}: {err.strerror or err}")
     log.info(
         "%s: %s, %d iterations, |0e| = %.2e -> %s",
         spec.run_id,
@@ -46,6 +50,26 @@ def execute(spec: RunSpec, root: Path) -> Path:
         out,
     )
     return out
+
+
+IO_ERROR_EXIT = 1
+
+
+def check_writable(root: Path) -> None:
+    """Exit with one line naming ``root`` unless a file can be created in it."""
+    import tempfile
+
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=root, prefix=".slipplan-check-"):
+            pass
+    except OSError as err:
+        _exit_io(f"cannot write to the output root {root}: {err.strerror or err}")
+
+
+def _exit_io(message: str) -> None:
+    print(f"slipplan: {message}", file=sys.stderr)
+    sys.exit(IO_ERROR_EXIT)
 
 
 def _exit_with(err: Exception) -> None:
@@ -95,46 +119,80 @@ def main() -> None:
 
 
 def batch_main(argv: list[str] | None = None) -> None:
-    """Run several runs of a sweep config in one process (a chunk, or the runs at --indices)."""
-    from slipplan.app.store import stored_run_is_complete
-    from slipplan.app.workflow import compose_run, sweep_overrides
+    """Run several runs of a sweep in one process: a chunk (every --chunks-th run from --chunk) or --indices.
 
-    ap = argparse.ArgumentParser(prog="slipplan-batch", description=batch_main.__doc__)
+    With --output-root each run gets its own directory there, and a run whose directory is stored
+    and sound is skipped; with --chunk-out the chunk's runs go into one table per kind there.
+    """
+    ap = argparse.ArgumentParser(
+        prog="slipplan-batch",
+        description=batch_main.__doc__,
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     ap.add_argument("--sweep", required=True, help="a config of conf/sweep/, e.g. study")
     ap.add_argument("--chunk", type=int, default=0, help="run every --chunks-th run from this one")
-    ap.add_argument("--chunks", type=int, default=1)
+    ap.add_argument("--chunks", type=int, default=1, help="the number of chunks the sweep is cut into")
     ap.add_argument("--indices", help="comma-separated run indices of the sweep (instead of --chunk)")
     ap.add_argument("--expect", help="comma-separated run_ids the indices must resolve to")
-    ap.add_argument("--output-root", default=None)
-    ap.add_argument(
-        "--summary-out", default=None, help="also write these runs' summaries to one Parquet file"
-    )
+    store = ap.add_mutually_exclusive_group(required=True)
+    store.add_argument("--output-root", help="a directory per run under this root (results/runs)")
+    store.add_argument("--chunk-out", help="one table per kind for the whole chunk in this directory")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
-    register_configs()
-    runs = sweep_overrides(args.sweep)
-    if args.indices:
-        picks = [int(i) for i in args.indices.split(",")]
+    specs = _batch_specs(args)
+    if args.chunk_out:
+        _run_chunk(args.sweep, specs, Path(args.chunk_out))
     else:
-        picks = list(range(args.chunk, len(runs), args.chunks))
-    log.info("sweep %s: %d of %d runs in this job", args.sweep, len(picks), len(runs))
-    specs = [(_spec_or_exit(cfg), cfg) for cfg in (compose_run(runs[i]) for i in picks)]  # validate all first
-    if args.expect and [s.run_id for s, _ in specs] != args.expect.split(","):
-        sys.exit(f"slipplan-batch: the configs no longer resolve to {args.expect}; re-run snakemake")
-    done = []
-    for n, (spec, cfg) in enumerate(specs, 1):
-        root = Path(args.output_root or cfg.output_root)
+        _run_each(specs, Path(args.output_root))
+
+
+def _batch_specs(args) -> list[RunSpec]:
+    """The validated runs of this job (exit 2 on a config error, exit 1 if --expect no longer holds)."""
+    from slipplan.app.workflow import sweep_index, sweep_specs
+
+    register_configs()
+    n_runs = len(sweep_index(args.sweep))
+    picks = (
+        [int(i) for i in args.indices.split(",")]
+        if args.indices
+        else list(range(args.chunk, n_runs, args.chunks))
+    )
+    log.info("sweep %s: %d of %d runs in this job", args.sweep, len(picks), n_runs)
+    try:
+        specs = sweep_specs(args.sweep, picks)  # every run validated before the first starts
+    except ConfigError as err:
+        _exit_with(err)
+    if args.expect and [s.run_id for s in specs] != args.expect.split(","):
+        _exit_io(f"the configs of sweep {args.sweep} no longer resolve to {args.expect}; re-run snakemake")
+    return specs
+
+
+def _run_each(specs: list[RunSpec], root: Path) -> None:
+    from slipplan.app.store import stored_run_is_complete
+
+    for n, spec in enumerate(specs, 1):
         if stored_run_is_complete(root / spec.run_id):
-            log.info("[%d/%d] %s: stored and complete, skipped", n, len(specs), spec.run_id)
+            log.info("[%d/%d] %s: stored and sound, skipped", n, len(specs), spec.run_id)
         else:
             log.info("[%d/%d] %s", n, len(specs), spec.run_id)
             execute(spec, root)
-        done.append(str(root / spec.run_id / "summary.parquet"))
-    if args.summary_out:
-        from slipplan.app.aggregate import combine, inputs_provenance
-        from slipplan.app.store import write_parquet
 
-        write_parquet(combine(done), Path(args.summary_out), inputs_provenance(done))
+
+def _run_chunk(sweep: str, specs: list[RunSpec], out: Path) -> None:
+    from slipplan.app.store import provenance, write_chunk
+    from slipplan.planning import plan
+
+    check_writable(out)
+    runs = []
+    for n, spec in enumerate(specs, 1):
+        result = plan(spec.problem, spec.options, n_output=spec.n_output)
+        log.info("[%d/%d] %s: %s, |y(T) - y_d| = %.2e", n, len(specs), spec.run_id, result.status.name,
+                 result.final_error)  # fmt: skip
+        runs.append((spec, result))
+    try:
+        write_chunk(runs, out, provenance({"sweep": sweep, "runs": [s.run_id for s in specs]}))
+    except OSError as err:
+        _exit_io(f"could not store the chunk in {out}: {err.strerror or err}")
 
 
 if __name__ == "__main__":

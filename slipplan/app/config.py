@@ -27,9 +27,8 @@ from slipplan.model.robot import ROBOTS, Robot
 from slipplan.model.surfaces import SURFACES, Surface
 from slipplan.planning.methods import METHODS as PLANNER_METHODS
 from slipplan.planning.objectives import OBJECTIVES, make_task
-from slipplan.planning.plan import N_OUTPUT, validate
-from slipplan.planning.problem import STOP_RULES, PlannerOptions, PlanningProblem
-from slipplan.simulation.simulate import METHODS, IntegratorOptions
+from slipplan.planning.problem import N_OUTPUT, STOP_RULES, PlannerOptions, PlanningProblem, validate
+from slipplan.simulation.options import METHODS, IntegratorOptions
 from slipplan.validation import InvalidValue, check, check_each, require
 
 ConfigError = InvalidValue  # a config value that fails validation; the message names its dotted key
@@ -113,11 +112,12 @@ class PlannerConf:
     stop_rule: StopRule = StopRule[_PLANNER.stop_rule]
     secondary_rtol: float = _PLANNER.secondary_rtol
     secondary_max_iter: int = _PLANNER.secondary_max_iter
-    max_run_s: float = _PLANNER.max_run_s
+    max_run_s: float | None = _PLANNER.max_run_s  # null (default): no wall-clock budget
     method: Method = Method[_PLANNER.method]
     damping0: float = _PLANNER.damping0
     damping_factor: float = _PLANNER.damping_factor
     damping_max: float = _PLANNER.damping_max
+    trust_radius: float = _PLANNER.trust_radius
     optimality_tol: float = _PLANNER.optimality_tol
     optimizer_max_iter: int = _PLANNER.optimizer_max_iter
     rtol: float = _INTEGRATOR.rtol

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as dt
+import functools
 import importlib.metadata as md
 import json
 import platform
@@ -21,6 +22,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from slipplan.app.atomic import write_atomic
+from slipplan.app.integrity import PROVENANCE_KEY, content_digest, damage, digests
 from slipplan.model.dynamics import MODES as WHEEL_MODES
 from slipplan.planning.problem import PlanResult
 from slipplan.simulation.augmented import INTEGRAL_NAMES
@@ -36,7 +38,6 @@ PACKAGES = (
     "omegaconf",
     "matplotlib",
 )
-PROVENANCE_KEY = b"slipplan"
 MODES = pd.CategoricalDtype(list(WHEEL_MODES))
 TRAJECTORY_COLUMNS = (
     "run_id t x y theta phi1 phi2 dx dy dtheta dphi1 dphi2 u1 u2 s_L1 s_L2 s_S1 s_S2 mode1 mode2 v "
@@ -66,7 +67,9 @@ def git_commit() -> str:
     return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
-def provenance(resolved: dict) -> dict:
+@functools.cache
+def environment() -> dict:
+    """What every file a process writes shares: code version, package versions, Python (computed once)."""
     versions = {}
     for name in PACKAGES:
         try:
@@ -74,25 +77,31 @@ def provenance(resolved: dict) -> dict:
         except md.PackageNotFoundError:
             versions[name] = "not installed"
     return {
-        "config": resolved,
         "slipplan_version": versions["slipplan"],
         "git_commit": git_commit(),
         "packages": versions,
         "python": platform.python_version(),
-        "created": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
     }
 
 
-def read_provenance(path: str | Path) -> dict:
-    """The provenance dict stored in a Parquet file by :func:`write_parquet`."""
-    return json.loads(pq.read_schema(path).metadata[PROVENANCE_KEY])
+def provenance(resolved: dict) -> dict:
+    """The provenance of a file: the resolved config it came from, the environment, when (UTC)."""
+    created = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")  # a record only, never read back
+    return {"config": resolved, **environment(), "created": created}
 
 
-def write_parquet(df: pd.DataFrame, path: Path, meta: dict) -> None:
-    """Write ``df`` with ``meta`` in the schema metadata; temporary file, then rename."""
+def write_parquet(df: pd.DataFrame, path: Path, meta: dict, vouch_for=(), vouched: bool = False) -> None:
+    """Write ``df`` with ``meta`` in the schema metadata, with page checksums; temporary file, then rename.
+
+    ``vouch_for``: files written before this one, whose SHA-256 digests go into ``meta["files"]``;
+    unless ``vouched`` (a later file will record this one's digest), the digest of its own values
+    goes into ``meta["content_sha256"]`` (:mod:`slipplan.app.integrity`).
+    """
+    meta = {**meta, "files": digests(vouch_for)} if vouch_for else meta
     table = pa.Table.from_pandas(df, preserve_index=False)
+    meta = meta if vouched else {**meta, "content_sha256": content_digest(table, meta)}
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), PROVENANCE_KEY: json.dumps(meta)})
-    write_atomic(path, lambda tmp: pq.write_table(table, tmp))
+    write_atomic(path, lambda tmp: pq.write_table(table, tmp, write_page_checksum=True))
 
 
 def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_radius: float) -> pd.DataFrame:
@@ -129,7 +138,7 @@ def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_ra
 
 
 def iterations_frame(run_id: str, result: PlanResult) -> pd.DataFrame:
-    """One row per simulation of the run (:class:`~slipplan.planning.plan.Iteration`)."""
+    """One row per simulation of the run (:class:`~slipplan.planning.planner.Iteration`)."""
     df = pd.DataFrame([dataclasses.asdict(it) for it in result.log], columns=ITERATION_COLUMNS[1:])
     df.insert(0, "run_id", run_id)
     return df.astype({"run_id": "string", "k": "int64", "n_steps": "int64", "accepted": "bool"})
@@ -196,36 +205,53 @@ def _outcome(result: PlanResult) -> dict:
 
 
 def write_run(spec, result: PlanResult, root: Path) -> Path:
-    """Write a run's four files into ``root/run_id``; the summary last, as the completion mark."""
+    """Write a run's four files into ``root/run_id``; the summary last, vouching for the other three."""
     out = Path(root) / spec.run_id
     meta = provenance(spec.resolved)
     robot = spec.problem.model.robot
-    write_parquet(
-        trajectory_frame(spec.run_id, result, robot.half_axle, robot.wheel_radius),
-        out / "trajectory.parquet",
-        meta,
-    )
-    write_parquet(iterations_frame(spec.run_id, result), out / "iterations.parquet", meta)
+    trajectory = trajectory_frame(spec.run_id, result, robot.half_axle, robot.wheel_radius)
+    write_parquet(trajectory, out / "trajectory.parquet", meta, vouched=True)
+    write_parquet(iterations_frame(spec.run_id, result), out / "iterations.parquet", meta, vouched=True)
     write_atomic(out / "config.yaml", lambda tmp: Path(tmp).write_text(_yaml(spec.resolved)))
-    write_parquet(summary_frame(spec, result), out / "summary.parquet", meta)
+    others = [out / name for name in RUN_FILES[:-1]]
+    write_parquet(summary_frame(spec, result), out / "summary.parquet", meta, vouch_for=others)
     return out
 
 
-RUN_FILES = ("trajectory.parquet", "iterations.parquet", "config.yaml", "summary.parquet")
+RUN_FILES = ("trajectory.parquet", "iterations.parquet", "config.yaml", "summary.parquet")  # summary last
+#: A chunk of a sweep stored as one table per kind, every row carrying its run_id (summary last).
+CHUNK_FILES = ("trajectory.parquet", "iterations.parquet", "configs.parquet", "summary.parquet")
+
+
+def write_chunk(runs: list, out: Path, meta: dict) -> Path:
+    """Write a chunk's (spec, result) pairs into ``out`` as CHUNK_FILES, the summary vouching for the rest."""
+    out = Path(out)
+    configs = [pd.DataFrame({"run_id": [s.run_id], "config": [_yaml(s.resolved)]}) for s, _ in runs]
+    tables = {
+        "trajectory.parquet": [trajectory_frame(s.run_id, r, *_scales(s)) for s, r in runs],
+        "iterations.parquet": [iterations_frame(s.run_id, r) for s, r in runs],
+        "configs.parquet": configs,
+    }
+    for name, frames in tables.items():
+        write_parquet(_concat(frames), out / name, meta, vouched=True)
+    summary = _concat([summary_frame(s, r) for s, r in runs])
+    write_parquet(summary, out / "summary.parquet", meta, vouch_for=[out / n for n in CHUNK_FILES[:-1]])
+    return out
+
+
+def _scales(spec) -> tuple[float, float]:
+    robot = spec.problem.model.robot
+    return robot.half_axle, robot.wheel_radius
+
+
+def _concat(frames: list[pd.DataFrame]) -> pd.DataFrame:
+    frame = pd.concat(frames, ignore_index=True)
+    return frame.astype({"run_id": "string"})
 
 
 def stored_run_is_complete(out: Path) -> bool:
-    """True if every file of the run in ``out`` exists and its Parquet files are readable."""
-    try:
-        for name in RUN_FILES:
-            path = Path(out) / name
-            if name.endswith(".parquet"):
-                pq.read_metadata(path)
-            elif not path.stat().st_size:
-                return False
-    except (OSError, pa.ArrowException):
-        return False
-    return True
+    """True if the run in ``out`` has all its files and each is what its summary recorded."""
+    return not damage(Path(out) / "summary.parquet")
 
 
 def _yaml(data: dict) -> str:

@@ -8,13 +8,15 @@ is a new class of this interface; the planner's loop does not change.
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from slipplan.model.basis import FourierBasis
-from slipplan.simulation.simulate import SimulationResult
 from slipplan.validation import InvalidValue
+
+if TYPE_CHECKING:  # annotations only: the tasks need neither the basis' kernels nor the simulator
+    from slipplan.model.basis import FourierBasis
+    from slipplan.simulation.simulate import SimulationResult
 
 OBJECTIVES = ("none", "energy", "slip")
 

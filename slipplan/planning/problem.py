@@ -1,6 +1,6 @@
 """What a planning run is asked and what it returns (Sect. 3): the problem, the options, the result.
 
-The methods that solve a problem are in :mod:`slipplan.planning.methods`; :func:`slipplan.planning.plan`
+The methods that solve a problem are in :mod:`slipplan.planning.methods`; :func:`slipplan.planning.planner`
 runs one of them.  Every type here is plain data.
 """
 
@@ -8,33 +8,41 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from slipplan.model.basis import FourierBasis
 from slipplan.model.params import SlipModel
+from slipplan.planning.methods import METHODS
 from slipplan.planning.objectives import SecondaryTask
-from slipplan.simulation.simulate import IntegratorOptions, SimulationResult
+from slipplan.simulation.options import IntegratorOptions
 from slipplan.validation import InvalidValue, check, check_each, require
 
+if TYPE_CHECKING:  # an annotation only: planning's data needs no simulator
+    from slipplan.simulation.simulate import SimulationResult
+
 STOP_RULES = ("first", "secondary")
+N_OUTPUT = 401  # samples of the returned plan's trajectory (config key n_output)
 
 
 class Status(enum.Enum):
     """Outcome of a planning run (or of its secondary phase); each value is its message."""
 
-    converged = "Converged: |y(T) - y_d| < tol."
-    max_iterations = (
-        "Reached max_iter before |y(T) - y_d| < tol; raise planner.max_iter or lower planner.decay."
-    )
+    converged = "Converged: |y(T) - y_d| < tol, also with the plan re-simulated at a 100x tighter tolerance."
+    max_iterations = "Reached planner.max_iter before |y(T) - y_d| < tol."
     singular = "The mobility matrix 0G = 0J 0J^T is singular; try another lambda0 or a larger basis.order."
     integrator_failure = "The integrator failed; tighten planner.rtol/atol or check the start state."
-    diverged = "The error or lambda grew without bound; lower planner.decay (gamma0)."
+    diverged = "The error or lambda grew without bound."
     time_limit = "The run used its time budget planner.max_run_s before it ended; raise it."
     infeasible = "The target is out of reach: no plan in this basis gets there."
     not_optimal = (
         "The target is met, but the optimizer's first-order optimality measure stayed above its "
         "tolerance; raise planner.optimizer_max_iter or planner.optimality_tol."
+    )
+    unverified = (
+        "The iteration met |y(T) - y_d| < tol, but the plan re-simulated at a 100x tighter tolerance "
+        "misses it: the integration error decided; tighten planner.rtol and planner.atol."
     )
 
 
@@ -46,12 +54,14 @@ class PlannerOptions:
         "secondary" keeps iterating Eq. 47 while |0e| < tol until the secondary
         value's relative decrease per iteration is below ``secondary_rtol``
         (or ``secondary_max_iter`` extra iterations).
-    max_run_s : the run's wall-clock budget, checked before every simulation.
+    max_run_s : the run's wall-clock budget, checked before every simulation; None (the default):
+        none, so that the outcome does not depend on the machine's speed (the step, iteration and
+        simulation budgets bound every run).
     method : a name of :data:`slipplan.planning.methods.METHODS`; "ecsa" iterates Eqs. 46/47 with
         the fixed decay rates (the paper's), "robust" is Levenberg-Marquardt on the same endpoint
-        map (``damping0``, ``damping_factor``, ``damping_max``), "optimal" minimises the secondary
-        objective on the target (``optimality_tol``, ``optimizer_max_iter``); each module's
-        docstring says how.
+        map (``damping0``, ``damping_factor``, ``damping_max``, ``trust_radius``), "optimal"
+        minimises the secondary objective on the target (``optimality_tol``,
+        ``optimizer_max_iter``); each module's docstring says how.
     simulation : the tolerances and budgets of every simulation (``planner.rtol`` ... in the config).
     """
 
@@ -61,11 +71,12 @@ class PlannerOptions:
     stop_rule: str = "first"
     secondary_rtol: float = 1e-3
     secondary_max_iter: int = 500
-    max_run_s: float = 60.0
+    max_run_s: float | None = None
     method: str = "ecsa"
     damping0: float = 1e-3
     damping_factor: float = 10.0
     damping_max: float = 1e8
+    trust_radius: float = 1.0
     optimality_tol: float = 1e-4
     optimizer_max_iter: int = 500
     simulation: IntegratorOptions = IntegratorOptions()
@@ -74,11 +85,14 @@ class PlannerOptions:
         if self.stop_rule not in STOP_RULES:
             raise InvalidValue(f"planner.stop_rule: must be one of {STOP_RULES}, got {self.stop_rule!r}")
         require(len(self.decay) == 2, "planner.decay", f"needs [gamma0, gamma1], got {self.decay!r}")
-        check("planner.decay0", self.decay[0])
-        check("planner.decay1", self.decay[1])
-        for key in ("tol", "max_iter", "secondary_rtol", "secondary_max_iter", "max_run_s"):
+        check("planner.decay[0]", self.decay[0])
+        check("planner.decay[1]", self.decay[1])
+        for key in ("tol", "max_iter", "secondary_rtol", "secondary_max_iter"):
             check(f"planner.{key}", getattr(self, key))
-        for key in ("damping0", "damping_factor", "damping_max", "optimality_tol", "optimizer_max_iter"):
+        if self.max_run_s is not None:
+            check("planner.max_run_s", self.max_run_s)
+        robust_and_optimal = ("damping0", "damping_factor", "damping_max", "trust_radius", "optimality_tol")
+        for key in (*robust_and_optimal, "optimizer_max_iter"):
             check(f"planner.{key}", getattr(self, key))
 
 
@@ -125,8 +139,8 @@ class PlanResult:
     status: Status
     lam: np.ndarray
     iterations: int
-    final_error: float
-    y_final: np.ndarray
+    final_error: float  # |y(T) - y_d| of the stored trajectory (the iterate's, without one)
+    y_final: np.ndarray  # y(T) of the stored trajectory (the iterate's, without one)
     log: list[Iteration]
     trajectory: SimulationResult | None
     wall_s: float
@@ -136,6 +150,7 @@ class PlanResult:
     max_simulation_s: float = 0.0
     warm_start: str = ""  # optimal: where the optimizer started
     optimality: float = np.nan  # optimal: the optimizer's measure at the returned plan
+    iterate_error: float = np.nan  # |0e| of the returned iterate in its own simulation
 
     @property
     def converged(self) -> bool:
@@ -144,3 +159,14 @@ class PlanResult:
     @property
     def message(self) -> str:
         return f"{self.status.value} {self.detail}".strip()
+
+
+def validate(problem: PlanningProblem, options: PlannerOptions) -> None:
+    """:class:`InvalidValue` naming the key if ``options`` cannot run on ``problem``."""
+    if options.method not in METHODS:
+        raise InvalidValue(f"planner.method: must be one of {tuple(METHODS)}, got {options.method!r}")
+    require(
+        not METHODS[options.method].NEEDS_TASK or problem.task is not None,
+        "planner.method",
+        f"{options.method!r} needs a secondary objective: objective=energy or objective=slip",
+    )

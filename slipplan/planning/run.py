@@ -43,7 +43,7 @@ class Run:
 
     problem: PlanningProblem
     options: PlannerOptions
-    deadline: float  # a time.perf_counter() value
+    deadline: float  # a time.perf_counter() value (inf: no time budget)
     history: list[Iteration] = field(default_factory=list)
     closest: tuple | None = None  # the iterate with the smallest |0e|
     met: tuple | None = None  # the iterate returned when the primary task is met
@@ -60,9 +60,11 @@ class Run:
     def __post_init__(self) -> None:
         self.p = self.problem.model.pack()
 
-    def simulate(self, k: int, lam: np.ndarray, n_output: int = 0) -> SimulationResult:
+    def simulate(self, k: int, lam: np.ndarray, n_output: int = 0, options=None) -> SimulationResult:
         """An iteration's simulation (in the run's budget), or the returned plan's (n_output > 0)."""
-        p, options = self.problem, self.options.simulation
+        p = self.problem
+        if options is None:
+            options = self.iteration_options or self.options.simulation
         sim = simulate(
             p.model,
             p.basis,
@@ -70,7 +72,7 @@ class Run:
             p.x0,
             n_output=n_output,
             sensitivity=n_output == 0,
-            options=options if n_output else (self.iteration_options or options),
+            options=options,
             deadline=None if n_output else self.deadline,
         )
         self.max_simulation_s = max(self.max_simulation_s, sim.wall_s)
@@ -104,6 +106,9 @@ class Run:
         """(status, secondary status, detail); once the primary task is met, a failure ends its phase."""
         if self.met is not None and not self.secondary_phase:
             return Status.converged, None, detail
+        if self.met is not None and reason is Status.max_iterations:
+            ended = f"The secondary phase ended at planner.secondary_max_iter: {detail}"
+            return Status.converged, reason, ended.strip()
         if self.met is not None and reason is not Status.converged:
             return Status.converged, reason, f"The secondary phase ended: {reason.value} {detail}".strip()
         if self.met is not None:

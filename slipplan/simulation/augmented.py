@@ -16,8 +16,8 @@ import math
 import numpy as np
 from numba import njit
 
-from slipplan.model.basis import fourier_row
 from slipplan.model.dynamics import N_STATE, acceleration_and_jacobian, state_jacobian
+from slipplan.model.fourier import fourier_row
 from slipplan.model.params import P_GAMMA1, P_GAMMA2, P_HALF_AXLE, P_RADIUS, P_WHEEL_INERTIA
 
 N_INTEGRALS = 4

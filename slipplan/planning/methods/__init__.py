@@ -7,6 +7,6 @@ module whose ``NEEDS_TASK`` is true minimises ``run.problem.task`` itself and ne
 a method is one module and one line here.
 """
 
-from slipplan.planning.methods import ecsa, optimal, robust
+from slipplan.registry import LazyRegistry
 
-METHODS = {"ecsa": ecsa, "robust": robust, "optimal": optimal}
+METHODS = LazyRegistry(__name__, {"ecsa": "ecsa", "robust": "robust", "optimal": "optimal"})

@@ -19,6 +19,11 @@ from slipplan.planning.run import Ending, Point, Run, evaluate, record
 from slipplan.planning.steps import SINGULAR_COND, ecsa_step, mobility_condition
 
 NEEDS_TASK = False  # runs without a secondary objective (Eq. 46)
+#: What to try when the run ends so (only keys this method reads).
+ADVICE = {
+    Status.max_iterations: "Raise planner.max_iter, or try planner.method=robust.",
+    Status.diverged: "Lower planner.decay[0] (gamma0), or try planner.method=robust.",
+}
 DIVERGENCE_FACTOR = 1e3  # an error this many times the initial one counts as divergence
 LAMBDA_GROWTH = 1e3  # |lambda| this many times max(|lambda0|, 1) counts as divergence
 

@@ -7,7 +7,7 @@ and the constraint Jacobian 0J = C J(T) (Eqs. 43, 45).  It starts from this conf
 under stop_rule "first" (robust's if ECSA does not converge), and the run converges when a
 re-simulation of its plan meets ``tol`` and the optimizer's first-order optimality measure (the
 infinity norm of the Lagrangian's gradient) is at most ``optimality_tol`` times the objective's
-gradient (inf-norm) at the warm start, within ``optimizer_max_iter`` iterations.
+gradient (inf-norm) at the same point: a scale-free test, within ``optimizer_max_iter`` iterations.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from slipplan.planning.problem import Iteration, Status
 from slipplan.planning.run import Ending, Point, Run, evaluate
 
 NEEDS_TASK = True  # minimises the problem's secondary objective, whatever gamma1
+ADVICE: dict = {}  # its messages say what to raise
 WARM_STARTS = {"ecsa": ecsa, "robust": robust}  # tried in turn, under stop_rule "first"
 RESTARTS = 3  # fresh starts of trust-constr after it stalls on its trust radius
 #: The optimizer's simulations have tolerances this much tighter than the run's: near the optimum its
@@ -53,23 +54,22 @@ class OptimizerResult:
     lam: np.ndarray
     value: float
     optimality: float
-    gtol: float
+    gtol: float  # the optimality tolerance at the returned point: rel_tol * |grad 1K|_inf there
     iterations: int
     message: str
     stopped: str  # "" or why it stopped early: "time", or the failed evaluation's message
     steps: list[OptimizerStep] = field(default_factory=list)
-
-    @property
-    def optimal(self) -> bool:
-        return not self.stopped and self.optimality <= self.gtol
+    optimal: bool = False  # it stopped at the optimality test, with the constraint met
 
 
 def iterate(run: Run, task: SecondaryTask | None) -> Ending:
     """The optimum of the problem's secondary objective on the target, from the warm start."""
     problem, options = run.problem, run.options
-    warm, source = _warm_start(run, task)
+    warm, source, ending = _warm_start(run, task)
     if warm.met is None:
         run.closest = warm.closest
+        if ending[0] is Status.time_limit:
+            return Status.time_limit, None, f"The warm start ({source}) used the time budget: {ending[2]}"
         return (
             Status.max_iterations,
             None,
@@ -87,7 +87,7 @@ def iterate(run: Run, task: SecondaryTask | None) -> Ending:
         lambda lam: (point(lam).value, point(lam).j1),
         lambda lam: (point(lam).e0, c @ point(lam).sim.jacobian),
         lam_w,
-        gtol=options.optimality_tol * max(float(np.max(np.abs(start.j1))), 1e-300),
+        rel_tol=options.optimality_tol,
         constraint_tol=0.1 * options.tol,
         max_iter=options.optimizer_max_iter,
         deadline=run.deadline,
@@ -104,16 +104,16 @@ def iterate(run: Run, task: SecondaryTask | None) -> Ending:
     return _verify_optimum(run, found, start)
 
 
-def _warm_start(run: Run, task) -> tuple[Run, str]:
-    """This config's plan by each of WARM_STARTS under stop_rule 'first', until one converges."""
+def _warm_start(run: Run, task) -> tuple[Run, str, Ending]:
+    """This config's plan by each of WARM_STARTS under stop_rule 'first', until one converges or time ends."""
     for name, method in WARM_STARTS.items():
         options = dataclasses.replace(run.options, method=name, stop_rule="first")
         warm = Run(run.problem, options, run.deadline)
-        method.iterate(warm, task)
+        ending = method.iterate(warm, task)
         run.absorb(warm)
-        if warm.met is not None:
+        if warm.met is not None or ending[0] is Status.time_limit:
             break
-    return warm, name
+    return warm, name, ending
 
 
 def _cached_points(run: Run, start: Point) -> Callable[[np.ndarray], Point]:
@@ -165,7 +165,7 @@ def minimise_on_target(
     constraint: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
     lam0: np.ndarray,
     *,
-    gtol: float,
+    rel_tol: float,
     constraint_tol: float,
     max_iter: int,
     deadline: float,
@@ -175,24 +175,29 @@ def minimise_on_target(
 
     ``objective(lam)`` returns (value, gradient), ``constraint(lam)`` returns (residual,
     Jacobian); both may raise :class:`EvaluationFailed`.  ``hessian``, if given, is the
-    objective's exact Hessian (else a BFGS model).  trust-constr stops when both its optimality
-    measure and its constraint violation are below ``gtol``; the residual is scaled by
-    gtol / constraint_tol so that the second test means max |residual| < constraint_tol (the
-    optimality measure does not depend on the scaling: the multipliers absorb it).
+    objective's exact Hessian (else a BFGS model).  It stops at the first iterate whose
+    optimality measure (the Lagrangian's gradient, inf-norm, which the constraint's scaling does
+    not change: the multipliers absorb it) is at most ``rel_tol`` times the objective's gradient
+    there, with max |residual| < constraint_tol; trust-constr's own gtol test is off.
     """
-    scale = gtol / constraint_tol
     steps: list[OptimizerStep] = []
-    stop = {"why": ""}
+    stop = {"why": "", "optimal": False, "gtol": np.inf}
 
     def callback(lam, state) -> bool:
         residual, _ = constraint(lam)
         steps.append(
             OptimizerStep(lam.copy(), float(state.fun), float(np.linalg.norm(residual)), state.optimality)
         )
-        if time.perf_counter() > deadline:
+        stop["gtol"] = rel_tol * max(float(np.max(np.abs(state.grad))), 1e-300)
+        stop["optimal"] = (
+            state.optimality <= stop["gtol"] and float(np.max(np.abs(residual))) < constraint_tol
+        )
+        if not stop["optimal"] and time.perf_counter() > deadline:
             stop["why"] = "time"
-        return bool(stop["why"])
+        return stop["optimal"] or bool(stop["why"])
 
+    # the residual's weight in the merit function: the optimality tolerance at lam0 per constraint_tol
+    scale = rel_tol * max(float(np.max(np.abs(objective(lam0)[1]))), 1e-300) / constraint_tol
     con = NonlinearConstraint(
         lambda lam: scale * constraint(lam)[0],
         0.0,
@@ -203,21 +208,30 @@ def minimise_on_target(
     lam, nit, res = np.asarray(lam0, dtype=float), 0, None
     try:
         for _ in range(RESTARTS + 1):  # a stall on the trust radius (xtol) restarts the BFGS model
-            res = _trust_constr(objective, con, lam, hessian, callback, gtol, max(max_iter - nit, 1))
+            res = _trust_constr(objective, con, lam, hessian, callback, max(max_iter - nit, 1))
             lam, nit = res.x, nit + int(res.nit)
-            if res.status != 2 or stop["why"] or nit >= max_iter:  # 2: xtol
+            stalled = res.status in (2, 4)  # the trust radius fell below xtol (4: with the constraint unmet)
+            if not stalled or stop["why"] or stop["optimal"] or nit >= max_iter:
                 break
     except EvaluationFailed as err:
         last = steps[-1] if steps else OptimizerStep(lam0, np.nan, np.nan, np.inf)
         return OptimizerResult(
-            last.lam, last.value, last.optimality, gtol, len(steps), str(err), str(err), steps
+            last.lam, last.value, last.optimality, stop["gtol"], len(steps), str(err), str(err), steps
         )
     return OptimizerResult(
-        lam, float(res.fun), float(res.optimality), gtol, nit, res.message, stop["why"], steps
+        lam,
+        float(res.fun),
+        float(res.optimality),
+        stop["gtol"],
+        nit,
+        res.message,
+        stop["why"],
+        steps,
+        stop["optimal"],
     )
 
 
-def _trust_constr(objective, constraint, lam, hessian, callback, gtol: float, max_iter: int):
+def _trust_constr(objective, constraint, lam, hessian, callback, max_iter: int):
     with warnings.catch_warnings():
         # BFGS skips its update where two iterates' gradients agree (near the optimum) and says so
         warnings.filterwarnings("ignore", message="delta_grad == 0.0", category=UserWarning)
@@ -229,5 +243,5 @@ def _trust_constr(objective, constraint, lam, hessian, callback, gtol: float, ma
             method="trust-constr",
             constraints=[constraint],
             callback=callback,
-            options={"gtol": gtol, "xtol": 1e-12, "maxiter": max_iter},
+            options={"gtol": 0.0, "xtol": 1e-12, "maxiter": max_iter},  # gtol: the callback's test instead
         )

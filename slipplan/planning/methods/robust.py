@@ -3,10 +3,14 @@
 A step lambda -= 0J^T (0G + mu I)^-1 0e is accepted only if |0e| does not grow (once the primary
 task is met: or stays below tol / 2).  mu = damping * trace(0G)/3 shrinks by ``damping_factor``
 after an accepted step and grows by it after a rejected one; past ``damping_max`` the run ends
-``infeasible``.  The secondary task's step goes through the damped null-space projector
-I - 0J^T (0G + mu I)^-1 0J (:func:`slipplan.planning.steps.damped_step`) and is dropped
-from a rejected trial first.  One record per simulation: its |0e|, the step and damping that
-produced its lambda, and whether it was accepted.
+``infeasible``.  Each step lies in a trust region in lambda: one longer than
+``trust_radius`` * max(|lambda|, 1) is shortened to that length, so that one accepted step cannot
+carry the torques far from where the linearisation held (on ice an undamped first step of
+|dlambda| = 240, ~170 N m, left a reachable target at a stall).  The secondary task's step goes
+through the damped null-space projector I - 0J^T (0G + mu I)^-1 0J
+(:func:`slipplan.planning.steps.damped_step`) and is dropped from a rejected trial first.  One
+record per simulation: its |0e|, the step and damping that produced its lambda, and whether it
+was accepted.
 """
 
 from __future__ import annotations
@@ -18,10 +22,12 @@ import numpy as np
 from slipplan.model.dynamics import output_matrix
 from slipplan.planning.objectives import SecondaryTask
 from slipplan.planning.problem import Status
-from slipplan.planning.run import Ending, Point, Run, evaluate, record
+from slipplan.planning.run import Ending, Point, Run, evaluate, log, record
 from slipplan.planning.steps import damped_step
 
 NEEDS_TASK = False  # runs without a secondary objective
+#: What to try when the run ends so (only keys this method reads).
+ADVICE = {Status.max_iterations: "Raise planner.max_iter or planner.trust_radius."}
 LAMBDA_GROWTH = 1e3  # a trial |lambda| this many times max(|lambda0|, 1) is rejected unsimulated
 MIN_DAMPING = 1e-12  # the relative damping never shrinks below this
 
@@ -43,7 +49,8 @@ def iterate(run: Run, task: SecondaryTask | None) -> Ending:
             if ending is not None:
                 return ending
         if k >= options.max_iter + (options.secondary_max_iter if run.met else 0):
-            return run.ending(Status.max_iterations, f"|0e| = {point.err:.3g} after {k} simulations.")
+            done = f"|0e| = {point.err:.3g} after {k} trial steps ({len(run.history)} simulated)."
+            return run.ending(Status.max_iterations, done)
         ending, point, k, damping = _accepted_step(run, point, k, damping, task)
         if ending is not None:
             return ending
@@ -68,11 +75,17 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
         if damping > options.damping_max or not np.all(np.isfinite(g)):
             return _no_step_reduces(run, point, k), point, k, damping
         j1 = point.j1 if with_task else None
-        step = damped_step(j0, point.e0, j1, point.value, options.decay[1], damping * scale)
+        radius = options.trust_radius * max(float(np.linalg.norm(point.lam)), 1.0)
+        step = _in_trust_region(
+            damped_step(j0, point.e0, j1, point.value, options.decay[1], damping * scale), radius
+        )
         k, t_iter = k + 1, time.perf_counter()
         trial_lam = point.lam - step
         grown = not np.linalg.norm(trial_lam) <= LAMBDA_GROWTH * lam_scale
         trial = None if grown else evaluate(run, k, trial_lam, task)
+        if grown:
+            log.info("trial step %d: |lambda| = %.3g, past %g x max(|lambda0|, 1): rejected unsimulated",
+                     k, np.linalg.norm(trial_lam), LAMBDA_GROWTH)  # fmt: skip
         met = run.met is not None
         ok = isinstance(trial, Point) and (trial.err <= point.err or (met and trial.err < 0.5 * options.tol))
         if isinstance(trial, Point):
@@ -88,10 +101,16 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
             damping *= options.damping_factor
 
 
+def _in_trust_region(step: np.ndarray, radius: float) -> np.ndarray:
+    """``step`` shortened to length ``radius`` if it is longer."""
+    length = float(np.linalg.norm(step))
+    return step * (radius / length) if length > radius else step
+
+
 def _no_step_reduces(run: Run, point: Point, k: int) -> Ending:
     return run.ending(
         Status.infeasible,
         f"No step reduces |0e| = {point.err:.3g} (the damping passed planner.damping_max after "
-        f"{k} simulations): the target is not reachable from here in this basis. Raise "
-        "scenario.T or basis.order, move scenario.target, or try another lambda0.",
+        f"{k} trial steps, {len(run.history)} simulated): the target is not reachable from here in "
+        "this basis. Raise scenario.T or basis.order, move scenario.target, or try another lambda0.",
     )

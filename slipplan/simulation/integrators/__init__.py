@@ -10,6 +10,6 @@ refines them after a dense integration) and ``TIGHTENS_ATOL`` (whether
 compiled right-hand side from scipy.  Adding a backend is one module and one line here.
 """
 
-from slipplan.simulation.integrators import bdf, lsoda, radau
+from slipplan.registry import LazyRegistry
 
-METHODS = {"BDF": bdf, "LSODA": lsoda, "Radau": radau}
+METHODS = LazyRegistry(__name__, {"BDF": "bdf", "LSODA": "lsoda", "Radau": "radau"})

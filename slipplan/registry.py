@@ -1,0 +1,27 @@
+"""A name -> module registry that imports each module on first use (the variants of a layer).
+
+The names are known without importing anything, so that validating a config or printing help
+loads no compiled kernels and no scipy.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Iterator, Mapping
+from types import ModuleType
+
+
+class LazyRegistry(Mapping):
+    """``registry[name]`` is the module ``package.names[name]``, imported the first time it is asked for."""
+
+    def __init__(self, package: str, names: dict[str, str]) -> None:
+        self._package, self._names = package, names
+
+    def __getitem__(self, name: str) -> ModuleType:
+        return importlib.import_module(f"{self._package}.{self._names[name]}")
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)

@@ -1,0 +1,149 @@
+"""Re-running the same command resumes any stop: a kill, Ctrl-C, or a damaged, truncated or deleted file.
+
+Each test runs a small real workflow (two paper runs and a four-run study in two chunks) in a
+temporary directory, stops or harms it, re-runs the very same command, and compares every stored
+value with an uninterrupted run's.
+"""
+
+import os
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+SNAKEMAKE = Path(sys.executable).parent / "snakemake"
+TARGETS = ["study", "results/summary.parquet"]
+CONFIG = [
+    "--config",
+    "sweep=ci",
+    "study_sweep=ci_study",
+    "study_chunks=2",
+    "paper_jobs=1",
+]  # one job: two runs
+WALL = ["wall_s", "max_simulation_s"]
+pytestmark = pytest.mark.slow
+
+
+def workflow_dir(tmp_path: Path) -> Path:
+    """A copy of the Snakefile, its default profile and the figure code (the rules track it), in tmp_path."""
+    shutil.copy(REPO / "Snakefile", tmp_path / "Snakefile")
+    shutil.copytree(REPO / "profiles" / "default", tmp_path / "profiles" / "default")
+    shutil.copytree(REPO / "slipplan" / "figures", tmp_path / "slipplan" / "figures")
+    shutil.copytree(REPO / "envs", tmp_path / "envs")
+    return tmp_path
+
+
+def command(work: Path) -> list[str]:
+    return [str(SNAKEMAKE), "-s", str(work / "Snakefile"), "--cores", "2", *CONFIG, "--", *TARGETS]
+
+
+def run(work: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(command(work), cwd=work, capture_output=True, text=True)
+
+
+def values(work: Path) -> dict[str, pd.DataFrame]:
+    """Every stored table of the workflow, wall times aside, rows in run_id order."""
+    tables = {}
+    for path in sorted(work.glob("results/**/*.parquet")):
+        frame = pd.read_parquet(path).drop(columns=WALL, errors="ignore")
+        if "run_id" in frame:
+            frame = frame.sort_values(["run_id", *frame.columns[1:2]], kind="stable", ignore_index=True)
+        tables[str(path.relative_to(work))] = frame
+    return tables
+
+
+def assert_same_values(work: Path, reference: dict) -> None:
+    mine = values(work)
+    assert sorted(mine) == sorted(reference)
+    for name, frame in reference.items():
+        pd.testing.assert_frame_equal(mine[name], frame, check_exact=True, obj=name)
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory):
+    work = workflow_dir(tmp_path_factory.mktemp("clean"))
+    res = run(work)
+    assert res.returncode == 0, res.stdout + res.stderr
+    return values(work)
+
+
+def stop_midway(work: Path, sig: int) -> None:
+    """Start the workflow and send ``sig`` to it (and its jobs) once a job has started."""
+    proc = subprocess.Popen(command(work), cwd=work, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not list(work.glob("logs/**/*.log")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    os.killpg(proc.pid, sig)
+    proc.wait(timeout=120)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
+def test_rerunning_the_same_command_after_a_stop_completes_with_the_same_values(tmp_path, clean, sig):
+    work = workflow_dir(tmp_path)
+    stop_midway(work, sig)
+    res = run(work)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "LockException" not in res.stderr and "IncompleteFilesException" not in res.stderr
+    assert_same_values(work, clean)
+
+
+def flip_a_value(path: Path, column: str) -> None:
+    """Flip one exponent bit of the middle row's value of ``column`` where it is stored in the file."""
+    values = pd.read_parquet(path, columns=[column])[column]
+    value = float(values.iloc[len(values) // 2])
+    data = bytearray(path.read_bytes())
+    at = data.find(struct.pack("<d", value))
+    assert at > 0, (path, column)
+    data[at + 7] ^= 0x01  # an exponent bit: the value changes by orders of magnitude, the file still reads
+    path.write_bytes(bytes(data))
+
+
+def first(work: Path, pattern: str) -> Path:
+    return sorted(work.glob(pattern))[0]
+
+
+RUN, CHUNK = "results/runs/*/", "results/ci_study/chunks/"
+DAMAGE = {
+    "truncated paper-run trajectory": lambda w: os.truncate(first(w, RUN + "trajectory.parquet"), 3000),
+    "flipped bit in a paper-run summary": lambda w: flip_a_value(
+        first(w, RUN + "summary.parquet"), "energy_int"
+    ),
+    "deleted paper-run iterations": lambda w: first(w, RUN + "iterations.parquet").unlink(),
+    "truncated aggregate": lambda w: os.truncate(w / "results/summary.parquet", 100),
+    "deleted aggregate": lambda w: (w / "results/ci_study/summary.parquet").unlink(),
+    "flipped bit in a chunk trajectory": lambda w: flip_a_value(w / CHUNK / "1/trajectory.parquet", "x"),
+    "truncated chunk summary": lambda w: os.truncate(w / CHUNK / "0/summary.parquet", 200),
+}
+
+
+@pytest.mark.parametrize("harm", list(DAMAGE))
+def test_a_damaged_file_is_found_and_redone_by_rerunning_the_same_command(tmp_path, clean, harm):
+    work = workflow_dir(tmp_path)
+    assert run(work).returncode == 0
+    DAMAGE[harm](work)
+    res = run(work)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "it will be recomputed" in res.stderr
+    assert_same_values(work, clean)
+
+
+def test_only_the_damaged_run_of_a_job_is_planned_again(tmp_path, clean):
+    work = workflow_dir(tmp_path)
+    assert run(work).returncode == 0
+    runs = sorted(work.glob("results/runs/*/"))
+    os.truncate(runs[0] / "trajectory.parquet", 3000)
+    kept = {r: (r / "summary.parquet").read_bytes() for r in runs[1:]}
+    assert run(work).returncode == 0
+    assert all((r / "summary.parquet").read_bytes() == data for r, data in kept.items())
+    log = first(work, "logs/runs/*.log").read_text()
+    assert log.count("stored and sound, skipped") == len(kept) and f"[1/2] {runs[0].name}" in log
+    assert_same_values(work, clean)
