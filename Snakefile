@@ -44,7 +44,7 @@ RUN_JOBS = (
     + [("optimum", "optimum", job) for job in balanced_chunks(OPTIMUM, 2)]
 )
 ALTERNATIVES = [f"results/runs/{r['run_id']}/summary.parquet" for r in STOP_RULE_RUNS + OPTIMUM]
-STUDY_CHUNKS = int(config.get("study_chunks", 8))
+STUDY_CHUNKS = int(config.get("study_chunks", 2))  # one per core here; raise it on a cluster
 STUDY_FIGURE = "study_integrals" if STUDY == "study" else f"{STUDY}_integrals"
 CALIBRATION_CHUNKS = int(config.get("calibration_chunks", 8))
 CHUNKS_OF = {STUDY: STUDY_CHUNKS, "calibration": CALIBRATION_CHUNKS}

@@ -11,13 +11,17 @@ defaults:
   - experiment: null
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: disabled
+  - override hydra/help: slipplan
 
 hydra:
   run:
     dir: .
   sweep:
-    dir: results/.hydra
+    dir: ${output_root}/.hydra
     subdir: ${hydra.job.num}
   output_subdir: null
   job:
     chdir: false
+  callbacks:
+    summary:
+      _target_: slipplan.app.callbacks.MultirunSummary

@@ -85,3 +85,23 @@ def test_slipplan_batch_refuses_runs_whose_configs_changed_since_the_workflow_li
     args = ["--sweep", "ci", "--indices", "0", "--expect", run_id + "x", "--output-root", str(tmp_path)]
     res = slipplan(*args, tool="slipplan-batch")
     assert res.returncode == 1 and "no longer resolve to" in res.stderr and not any(tmp_path.iterdir())
+
+
+def test_a_multirun_ends_with_one_summary_of_its_runs_in_its_own_root(tmp_path):
+    res = slipplan(
+        "-m", "experiment=fig3,fig4", "planner.max_iter=1", "n_output=11", f"output_root={tmp_path}"
+    )
+    assert res.returncode == 0, res.stderr
+    summary = pq.read_table(tmp_path / "summary.parquet").to_pandas()
+    assert sorted(summary["experiment"]) == ["fig3", "fig4"]
+    assert f"their summary: {tmp_path / 'summary.parquet'}" in res.stderr
+
+
+def test_runs_outside_the_workflow_never_write_where_its_runs_live():
+    assert cli.with_multirun_root(["experiment=fig3"]) == ["experiment=fig3"]  # single: results/single
+    mine = cli.with_multirun_root(["-m", "surface=snow,ice", "basis.order=2,3"])
+    assert mine[-1].startswith("output_root=results/multirun/basis.order_2_3_surface_snow_ice-")
+    assert cli.with_multirun_root(["-m", "surface=snow,ice", "output_root=x"])[-1] == "output_root=x"
+    from slipplan.app.config import SlipplanConf
+
+    assert SlipplanConf().output_root == "results/single"

@@ -20,7 +20,8 @@ default-resources:
   mem_mb: 2000
   cpus_per_task: 1
 set-resources:
-  study_chunk:
+  sweep_chunk:
     runtime: 60
 # Each job is a new process (~3 s of imports): the Snakefile already groups runs into jobs
-# (paper_jobs=3, study_chunks=24: 504 study runs in 24 jobs); raise study_chunks for a larger cluster.
+# (paper_jobs=3; a study runs in study_chunks jobs, 2 by default): on a cluster, raise study_chunks,
+# e.g. `--config study_chunks=24`.

@@ -114,8 +114,24 @@ def _preflight(argv: list[str]) -> None:
 
 def main() -> None:
     register_configs()
+    sys.argv[1:] = with_multirun_root(sys.argv[1:])
     _preflight(sys.argv[1:])
     app()
+
+
+def with_multirun_root(argv: list[str]) -> list[str]:
+    """A multirun without an output_root gets its own: results/multirun/<its overrides, readable>-<hash>."""
+    import hashlib
+    import re
+
+    from hydra._internal.utils import get_args_parser
+
+    args, _ = get_args_parser().parse_known_args(argv)
+    if not args.multirun or any(o.split("=", 1)[0].lstrip("+") == "output_root" for o in args.overrides):
+        return argv
+    words = re.sub(r"[^A-Za-z0-9.-]+", "_", "_".join(sorted(args.overrides))).strip("_")[:60] or "default"
+    digest = hashlib.sha256(" ".join(sorted(args.overrides)).encode()).hexdigest()[:6]
+    return [*argv, f"output_root=results/multirun/{words}-{digest}"]
 
 
 def batch_main(argv: list[str] | None = None) -> None:

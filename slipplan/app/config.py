@@ -138,7 +138,7 @@ class SlipplanConf:
     basis: BasisConf = MISSING
     planner: PlannerConf = MISSING
     experiment: str = ""  # preset name; empty for a run outside the presets
-    output_root: str = "results/runs"
+    output_root: str = "results/single"  # a multirun without one: results/multirun/<its overrides>
     n_output: int = N_OUTPUT
 
 

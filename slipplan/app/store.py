@@ -194,6 +194,7 @@ def _outcome(result: PlanResult) -> dict:
         "converged": result.converged,
         "iterations": result.iterations,
         "final_error": result.final_error,
+        "iterate_error": result.iterate_error,
         **{k: float(integrals[k]) for k in INTEGRAL_NAMES},
         "n_switches": len(tr.switches),
         "n_fallbacks": result.n_fallbacks,

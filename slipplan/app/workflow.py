@@ -164,6 +164,11 @@ def composition_error(job: list[str], err: Exception) -> str:
         key = re.search(r"full_key: (\S+)", text)
         where = key.group(1) if key else " ".join(job)
         return f"{where}: must be one of {allowed}, got {value!r}{did_you_mean(value, allowed.split(', '))}"
+    converted = re.search(r"Value '([^']*)' of type '\w+' could not be converted to (\w+)", text)
+    if converted:
+        key = re.search(r"full_key: (\S+)", text)
+        kind = {"Float": "a number", "Integer": "an integer"}.get(converted.group(2), converted.group(2))
+        return f"{key.group(1) if key else ' '.join(job)}: must be {kind}, got {converted.group(1)!r}"
     if "Config group override must be a string" in text:
         return f"{' '.join(job)}: a config group needs the name of one of its options"
     first = next((line.strip() for line in str(err).splitlines() if line.strip()), type(err).__name__)

@@ -37,6 +37,7 @@ def cluster():
 def workdir(tmp_path: Path) -> Path:
     """A copy of the Snakefile and what its rules read beside it (as tests/test_workflow.py does)."""
     shutil.copy(REPO / "Snakefile", tmp_path / "Snakefile")
+    shutil.copytree(REPO / "profiles" / "default", tmp_path / "profiles" / "default")
     shutil.copytree(REPO / "slipplan" / "figures", tmp_path / "slipplan" / "figures")
     shutil.copytree(REPO / "envs", tmp_path / "envs")
     return tmp_path

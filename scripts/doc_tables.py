@@ -1,0 +1,56 @@
+"""Print the tables that docs/results.md shows, from the stored results: ``python scripts/doc_tables.py``.
+
+Run it after ``make reproduce`` (and ``snakemake --cores 2 study``); every number in those tables
+comes from here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from slipplan.analysis.paper import TABLE3
+from slipplan.simulation.augmented import INTEGRAL_NAMES
+
+
+def cell(ours: float, paper: float | None) -> str:
+    text = f"{ours:.3g}"
+    return text if paper is None else f"{text} / {paper:.3g} (**{ours / paper:.2f}**)"
+
+
+def paper_runs(summary: pd.DataFrame) -> str:
+    head = "| run | surface | stop rule | status | iter. | ‖y(T) − y_d‖ | ½∫uᵀu | ∫‖Aẇ‖² | ∫vᵀv | ∫v̇ᵀv̇ |"
+    lines = [head, "|" + "---|" * 10]
+    order = {name: i for i, name in enumerate(["fig3", "fig4", "fig5", "fig6", *TABLE3])}
+    for _, r in summary.sort_values("experiment", key=lambda c: c.map(order)).iterrows():
+        paper = TABLE3.get(r["experiment"], (None,) * 4)
+        values = [cell(r[k], p) for k, p in zip(INTEGRAL_NAMES, paper, strict=True)]
+        head = [r["experiment"], r["surface"], r["stop_rule"], r["status"], str(r["iterations"])]
+        lines.append("| " + " | ".join([*head, f"{r['final_error']:.2e}", *values]) + " |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    results = Path("results")
+    print(paper_runs(pd.read_parquet(results / "summary.parquet")))
+    print()
+    print((results / "table3.md").read_text().split("\n\n", 1)[1])
+    robustness = pd.read_parquet(results / "robustness.parquet")
+    mass = robustness[robustness["perturbation"].str.startswith("mass")]
+    own = robustness[
+        (robustness["perturbation"] == "none")
+        & (robustness["executed_surface"] != robustness["plan_surface"])
+    ]
+    lo, hi = mass["position_error"].min(), mass["position_error"].max()
+    print(f"mass +-10 %: position error {lo:.2f}-{hi:.2f} m")
+    median, worst = own["position_error"].median(), own["position_error"].max()
+    print(f"another surface: median {median:.2f} m, max {worst:.2f} m")
+    study = results / "study" / "summary.parquet"
+    if study.exists():
+        s = pd.read_parquet(study)
+        print(s.groupby("method")["status"].value_counts().unstack(fill_value=0).to_string())
+
+
+if __name__ == "__main__":
+    main()
