@@ -1,4 +1,6 @@
 # Quick start: `make reproduce` (install + the whole paper), `make test`.
+SHELL := /bin/bash
+.SHELLFLAGS := -o pipefail -c
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -16,8 +18,12 @@ $(STAMP): requirements.lock pyproject.toml
 
 install: $(STAMP)
 
+# The console of `make reproduce`: one progress line per job, the messages, the outcome (the full
+# log of every run is in .snakemake/log/ and logs/).
+NOISE := ^(Job stats:|Select jobs to execute|Execute [0-9]+ jobs|Using shell|Provided cores|Rules claiming|Conda environments|Assuming unrestricted|Using workflow specific profile|Finished jobid|job +count$$|-+ +-+$$|total +[0-9]+$$|[a-z_0-9]+ +[0-9]+$$|\[[A-Z][a-z]{2} [A-Z][a-z]{2} )
+
 reproduce: $(STAMP)
-	$(BIN)/snakemake --cores 2
+	$(BIN)/snakemake --cores 2 2>&1 | grep --line-buffered -vE '$(NOISE)'
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

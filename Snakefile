@@ -52,6 +52,9 @@ FIGURE_CODE = sorted(str(p) for p in Path(workflow.basedir, "slipplan", "figures
 # the figures whose runs this sweep has: all eight for the paper, fig10 for the `ci` sweep
 FIGURES = [f for f, runs in FIGURE_RUNS.items() if all(r in RUN_OF for r in runs if r)]
 
+report: "report/workflow.rst"
+
+
 wildcard_constraints:
     chunk=r"\d+",
     sweep=r"[A-Za-z0-9_]+",
@@ -59,6 +62,14 @@ wildcard_constraints:
 
 onstart:
     record_owner(Path(".snakemake"))
+
+
+onsuccess:
+    made = [p for p in ("results/table3.md", "results/summary.parquet", "results/robustness.parquet",
+                        f"results/{STUDY}/summary.parquet", "results/calibration.parquet") if Path(p).exists()]
+    if made:
+        print("slipplan: done. " + ", ".join(made) + "; figures: paper_figures/; every run: results/runs/."
+              "\n  An HTML report with the figures and their captions: snakemake --report report.html", file=sys.stderr)
 
 
 def figure_inputs(figure):
@@ -82,6 +93,9 @@ rule all:
         expand("paper_figures/{figure}.{ext}", figure=FIGURES, ext=["png", "pdf"]),
         "results/robustness.parquet",
         "paper_figures/robustness.png",
+        "paper_figures/table3.png",
+        # the study's figure (and so the report's) once the study exists: `snakemake --cores 2 study`
+        [f"paper_figures/{STUDY_FIGURE}.png"] if Path(f"results/{STUDY}/summary.parquet").exists() else [],
 
 
 for number, (label, sweep, job) in enumerate(RUN_JOBS):
@@ -127,7 +141,7 @@ rule table3:
     output:
         parquet="results/table3.parquet",
         csv="results/table3.csv",
-        md=report("results/table3.md", category="Table 3"),
+        md=report("results/table3.md", caption="report/table3.rst", category="Table 3"),
     log:
         "logs/table3.log",
     conda:
@@ -148,7 +162,7 @@ for figure in FIGURES:  # one rule per figure, each reading only Parquet files (
             figure_inputs(figure),
             code=FIGURE_CODE,
         output:
-            png=report(f"paper_figures/{figure}.png", category="Figures"),
+            png=report(f"paper_figures/{figure}.png", caption="report/paper_figure.rst", category="Figures"),
             pdf=f"paper_figures/{figure}.pdf",
         log:
             f"logs/figures/{figure}.log",
@@ -161,6 +175,23 @@ for figure in FIGURES:  # one rule per figure, each reading only Parquet files (
         shell:
             "{params.bin}/slipplan-figure {params.figure} {params.runs} --out paper_figures/{params.figure} "
             "> {log} 2>&1"
+
+
+rule table3_figure:
+    input:
+        table="results/table3.parquet",
+        code=FIGURE_CODE,
+    output:
+        png=report("paper_figures/table3.png", caption="report/table3_figure.rst", category="Table 3"),
+        pdf="paper_figures/table3.pdf",
+    log:
+        "logs/figures/table3.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+    shell:
+        "{params.bin}/slipplan-figure table3 --table {input.table} --out paper_figures/table3 > {log} 2>&1"
 
 
 rule robustness:
@@ -184,7 +215,7 @@ rule robustness_figure:
         table="results/robustness.parquet",
         code=FIGURE_CODE,
     output:
-        png=report("paper_figures/robustness.png", category="Robustness"),
+        png=report("paper_figures/robustness.png", caption="report/robustness.rst", category="Robustness"),
         pdf="paper_figures/robustness.pdf",
     log:
         "logs/figures/robustness.log",
@@ -224,7 +255,7 @@ rule calibration_figure:
         table="results/calibration.parquet",
         code=FIGURE_CODE,
     output:
-        png=report("paper_figures/calibration.png", category="Calibration"),
+        png=report("paper_figures/calibration.png", caption="report/calibration.rst", category="Calibration"),
         pdf="paper_figures/calibration.pdf",
     log:
         "logs/figures/calibration.log",
@@ -244,7 +275,7 @@ rule slip_accrual_figure:
         [f"results/runs/{RUN_OF[e]}/{f}" for e in ACCRUAL if e in RUN_OF for f in ("trajectory.parquet", "summary.parquet")],
         code=FIGURE_CODE,
     output:
-        png=report("paper_figures/slip_accrual.png", category="Calibration"),
+        png=report("paper_figures/slip_accrual.png", caption="report/slip_accrual.rst", category="Calibration"),
         pdf="paper_figures/slip_accrual.pdf",
     log:
         "logs/figures/slip_accrual.log",
@@ -298,7 +329,7 @@ rule study_figure:
         summary=f"results/{STUDY}/summary.parquet",
         code=FIGURE_CODE,
     output:
-        png=report(f"paper_figures/{STUDY_FIGURE}.png", category="Study"),
+        png=report(f"paper_figures/{STUDY_FIGURE}.png", caption="report/study.rst", category="Study"),
         pdf=f"paper_figures/{STUDY_FIGURE}.pdf",
     log:
         "logs/figures/study.log",

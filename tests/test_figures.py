@@ -74,3 +74,22 @@ def test_the_study_figure_plots_the_median_of_each_surface_in_table2_order(store
     assert [t.get_text() for t in energy_panel.get_xticklabels()] == ["asphalt_dry", "snow", "ice"]
     for line in energy_panel.get_lines():
         np.testing.assert_array_equal(line.get_ydata(), [3.0, 2.0, 4.0])  # asphalt_dry, snow, ice
+
+
+def test_the_table3_figure_sets_each_runs_value_beside_the_papers(tmp_path, monkeypatch):
+    import slipplan.figures.table3
+    from slipplan.analysis.paper import TABLE3
+    from slipplan.figures.table3 import table3_figure
+    from slipplan.simulation.augmented import INTEGRAL_NAMES
+
+    kept = drawn_figure(monkeypatch, slipplan.figures.table3)
+    rows = []
+    for name, paper in TABLE3.items():
+        ours = {key: 2.0 * value for key, value in zip(INTEGRAL_NAMES, paper, strict=True)}
+        rows.append({"experiment": name, "status": "converged", **ours,
+                     **{f"{k}_paper": v for k, v in zip(INTEGRAL_NAMES, paper, strict=True)}})  # fmt: skip
+    table3_figure(pd.DataFrame(rows), tmp_path / "table3")
+    energy = kept[0].axes[0]
+    ours, paper = energy.containers
+    assert [b.get_height() for b in paper] == [v[0] for v in TABLE3.values()]
+    assert [b.get_height() for b in ours] == [2.0 * v[0] for v in TABLE3.values()]

@@ -11,19 +11,25 @@ import argparse
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(prog="slipplan-figure", description=__doc__)
-    ap.add_argument("figure", help="fig3 ... fig10, study, robustness, calibration or slip_accrual")
+    ap.add_argument("figure", help="fig3 ... fig10, table3, study, robustness, calibration or slip_accrual")
     ap.add_argument("--run", help="the run directory the figure shows")
     ap.add_argument("--overlay", help="a 0S run directory drawn dashed")
     ap.add_argument("--optimum", help="the optimal plan's run directory, drawn dotted where it differs")
     ap.add_argument("--summary", help="study summary Parquet (for `study`)")
-    ap.add_argument("--table", help="results/robustness.parquet or results/calibration.parquet")
+    ap.add_argument("--table", help="results/table3.parquet, robustness.parquet or calibration.parquet")
     ap.add_argument("--runs", nargs="*", help="run directories (for `slip_accrual`)")
     ap.add_argument("--out", required=True, help="output stem; .png and .pdf are written")
     args = ap.parse_args(argv)
     import matplotlib
 
     matplotlib.use("Agg")  # files only, no display
-    if args.figure == "calibration":
+    if args.figure == "table3":
+        import pandas as pd
+
+        from slipplan.figures.table3 import table3_figure
+
+        table3_figure(pd.read_parquet(args.table), args.out)
+    elif args.figure == "calibration":
         import pandas as pd
 
         from slipplan.figures.calibration import calibration_figure

@@ -47,12 +47,17 @@ def load_run(run_dir: str | Path) -> tuple[pd.DataFrame, pd.Series]:
     ]
 
 
+TASK_LABELS = {"none": "primary task only", "energy": "with energy task", "slip": "with slip task"}
+WHEELS = {"1": "right wheel", "2": "left wheel"}  # wheel 1 is the right wheel (Sect. 4)
+
+
 def _label(summary: pd.Series) -> str:
-    return (
-        "0S + 1S" + ("_en" if summary["objective"] == "energy" else "_slip")
-        if summary["objective"] != "none"
-        else "0S"
-    )
+    return TASK_LABELS[summary["objective"]]
+
+
+def _wheel_names(cols) -> list[str]:
+    """'u1' -> 'u right wheel': the column's quantity and its wheel."""
+    return [f"{c[:-1]} {WHEELS[c[-1]]}" for c in cols]
 
 
 def _differs_visibly(tr: pd.DataFrame, other: pd.DataFrame) -> bool:
@@ -78,10 +83,11 @@ def _caption_text(figure: str, s: pd.Series, base: pd.Series | None, opt=None, d
         f"T = {s['T']:g} s, objective {s['objective']}, stop rule {s['stop_rule']}; run {s['run_id']}"
     )
     if base is not None:
-        text += f"; dashed: 0S run {base['run_id']}"
+        text += f"; dashed: primary task only, run {base['run_id']}"
     if opt is not None:
         text += f"; {'dotted' if drawn else 'not drawn (within 1 % of this plan)'}: optimum {opt['run_id']}"
-    return text + f". Slip axes leave out t < {START_UP:g} T (start-up from rest)."
+    start_up = "the start-up from rest (|s_L| ~ 1 for microseconds) is left out"
+    return text + f". Slip panels start at t = {START_UP:g} T: {start_up}."
 
 
 def _after_start(tr: pd.DataFrame) -> pd.DataFrame:
@@ -167,11 +173,15 @@ def _time_panels(axes, letters, tr, base_tr, suffix="", opt_tr=None):
     """Controls, s_L, s_S against t, the 0S run dashed, the optimum dotted; slip axes past the start-up."""
     frames = [f for f in (tr, base_tr, opt_tr) if f is not None]
     for k, (a, (cols, unit, title)) in enumerate(zip(axes, TIME_PANELS, strict=True)):
-        draw_pair(a, tr, cols, cols, unit, suffix=suffix)
+        names = _wheel_names(cols)
+        shown = (lambda f: f) if k == 0 else _after_start  # slips: the start-up from rest left out
+        draw_pair(a, shown(tr), cols, names, unit, suffix=suffix)
         if base_tr is not None:
-            draw_pair(a, base_tr, cols, cols, unit, style=BASELINE_STYLE, suffix=" (0S)")
+            draw_pair(
+                a, shown(base_tr), cols, names, unit, style=BASELINE_STYLE, suffix=" (primary task only)"
+            )
         if opt_tr is not None:
-            draw_pair(a, opt_tr, cols, cols, unit, style=OPTIMUM_STYLE, suffix=" (optimum)")
+            draw_pair(a, shown(opt_tr), cols, names, unit, style=OPTIMUM_STYLE, suffix=" (optimum)")
         if k > 0:
             _scale_to(a, frames, cols)
         a.legend(ncol=2)
@@ -197,15 +207,15 @@ def six_panel(figure: str, run_dir, base_dir=None, out_stem=None, optimum_dir=No
         ax[1].plot(opt_tr["t"], opt_tr["theta"], color="k", label="optimum", **OPTIMUM_STYLE)
         ax[1].legend()
     _time_panels(ax[2:5], "cde", tr, base_tr, opt_tr=shown_opt)
-    for col, name, color in (
-        ("dx", "dx/dt [m/s]", "tab:blue"),
-        ("dy", "dy/dt [m/s]", "tab:red"),
-        ("dtheta", "dtheta/dt [rad/s]", "tab:green"),
-    ):
+    for col, name, color in (("dx", "dx/dt", "tab:blue"), ("dy", "dy/dt", "tab:red")):
         ax[5].plot(tr["t"], tr[col], color=color, label=name)
     ax[5].set_xlabel("t [s]")
-    ax[5].set_ylabel("velocity")
-    ax[5].legend(ncol=3)
+    ax[5].set_ylabel("velocity [m/s]")
+    turn = ax[5].twinx()  # the heading rate on its own axis: one unit per axis
+    turn.plot(tr["t"], tr["dtheta"], color="tab:green", label="dtheta/dt")
+    turn.set_ylabel("dtheta/dt [rad/s]", color="tab:green")
+    turn.grid(False)
+    ax[5].legend(handles=ax[5].get_lines() + turn.get_lines(), ncol=3)
     panel_label(ax[5], "f", "platform velocities")
     caption(fig, _caption_text(figure, s, base_s, opt_s, drawn))
     return save(fig, out_stem or figure)

@@ -28,12 +28,15 @@ def robustness_figure(table: pd.DataFrame, out_stem) -> list[str]:
     """(a) plan x executed surface, (b) plan x perturbation of its own surface; |(x, y)(T) - y_d| [m]."""
     fig, ax = new_figure(1, 2, width=14, height=6.0)
     fig.subplots_adjust(left=0.12, right=0.92, bottom=0.24, wspace=0.45)
-    plans = list(dict.fromkeys(table["plan_experiment"]))
+    table = table.assign(
+        plan=table["plan_experiment"] + " (" + table["plan_surface"] + ")"
+    )  # its own surface
+    plans = list(dict.fromkeys(table["plan"]))
     surfaces = table[table["perturbation"] == "none"].pivot_table(
-        index="plan_experiment", columns="executed_surface", values="position_error"
+        index="plan", columns="executed_surface", values="position_error"
     )
     perturbed = table[table["perturbation"] != "none"].pivot_table(
-        index="plan_experiment", columns="perturbation", values="position_error"
+        index="plan", columns="perturbation", values="position_error"
     )
     surfaces = surfaces.reindex(index=plans, columns=[s for s in SURFACES if s in surfaces])
     perturbed = perturbed.reindex(index=plans, columns=[p for p in PERTURBATIONS if p in perturbed])

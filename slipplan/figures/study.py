@@ -13,6 +13,7 @@ LOG_SCALE = {"energy_int": True, "slip_int": True, "motion_int": False, "smooth_
 PANELS = tuple(  # one line per (objective, order), medians over converged runs
     (key, f"{INTEGRAL_LABELS[key]} [{INTEGRAL_UNITS[key]}]", LOG_SCALE[key]) for key in INTEGRAL_NAMES
 )
+MARKERS = {"ecsa": "o", "robust": "s", "optimal": "^"}  # one marker per planning method
 METHOD_PANELS = (  # one line per planner.method
     ("iterations", "iterations (median)", False),
     ("converged", "converged fraction", False),
@@ -26,18 +27,27 @@ def study_figure(summary: pd.DataFrame, out_stem) -> list[str]:
     surfaces = [s for s in SURFACES if s in set(summary["surface"])]
     xs = np.arange(len(surfaces))
     df = summary.assign(converged=summary["converged"].astype(float))
-    for (objective, order), grp in df[df["converged"] > 0].groupby(["objective", "fourier_order"], sort=True):
+    methods = df["method"] if "method" in df else pd.Series("ecsa", index=df.index)
+    df = df.assign(method=methods)
+    series = df[df["converged"] > 0].groupby(["method", "objective", "fourier_order"], sort=True)
+    for n, ((method, objective, order), grp) in enumerate(series):
+        offset = 0.5 * (n + 0.5) / series.ngroups - 0.25  # the series side by side within a surface
         for a, (col, label, log) in zip(ax, PANELS, strict=False):
             med = grp.groupby("surface")[col].median().reindex(surfaces)
-            a.plot(xs, med.to_numpy(), marker="o", ms=3, label=f"{objective}, p={order}")
+            a.plot(xs + offset, med.to_numpy(), linestyle="none", marker=MARKERS.get(method, "o"), ms=3,
+                   label=f"{method}, {objective}, p={order}")  # fmt: skip
             a.set_ylabel(label)
             a.set_yscale("log" if log else "linear")
-    methods = df["method"] if "method" in df else pd.Series("ecsa", index=df.index)
-    for method, grp in df.groupby(methods, sort=True):
+    for method, grp in df.groupby("method", sort=True):
         for a, (col, label, _) in zip(ax[len(PANELS) :], METHOD_PANELS, strict=True):
             agg = grp.groupby("surface")[col]
             values = (agg.mean() if col == "converged" else agg.median()).reindex(surfaces)
-            a.plot(xs, values.to_numpy(), marker="s", ms=4, label=f"method={method}")
+            a.bar(
+                xs + (0.2 if method == "robust" else -0.2),
+                values.to_numpy(),
+                width=0.4,
+                label=f"method={method}",
+            )
             a.set_ylabel(label)
     for a, (_, label, _) in zip(ax, PANELS + METHOD_PANELS, strict=True):
         a.set_xticks(xs, surfaces, rotation=35, ha="right")
@@ -47,7 +57,7 @@ def study_figure(summary: pd.DataFrame, out_stem) -> list[str]:
     n, n_conv = len(df), int(df["converged"].sum())
     caption(
         fig,
-        f"Study sweep: {n} runs, {n_conv} converged; integrals are medians over converged runs "
-        "(scenarios task_park, task_turn and both decay pairs pooled).",
+        f"Study sweep: {n} runs, {n_conv} converged. Integrals: medians over the converged runs of each "
+        "method (marker), objective and order, scenarios and decay pairs pooled; surfaces are categories.",
     )
     return save(fig, out_stem)
