@@ -77,11 +77,10 @@ def study_overhead(chunks: int = 24) -> dict[str, float]:
     """Per run of the study: its share of composing the sweep, validating it, and storing it (chunk 0).
 
     Planning is not counted: the chunk's runs are planned once, untimed, and stored (write_chunk) in a
-    temporary directory; validation is the median of a run's to_run_spec from the index's config.
+    temporary directory; validation is the median of a run's spec_of from the index's config, as a job
+    reads it.
     """
-    from omegaconf import OmegaConf
-
-    from slipplan.app.config import run_config
+    from slipplan.app.config import run_config, spec_of
     from slipplan.app.store import provenance, write_chunk
     from slipplan.app.workflow import compose_runs, sweep_overrides
 
@@ -93,9 +92,9 @@ def study_overhead(chunks: int = 24) -> dict[str, float]:
     validate = []
     for config in chunk:
         t = time.perf_counter()
-        to_run_spec(OmegaConf.create(config))
+        spec_of(config)
         validate.append(1e3 * (time.perf_counter() - t))
-    specs = [to_run_spec(OmegaConf.create(c)) for c in chunk]
+    specs = [spec_of(c) for c in chunk]
     planned = [(spec, plan(spec.problem, spec.options, n_output=spec.n_output)) for spec in specs]
     with tempfile.TemporaryDirectory() as out:
         t = time.perf_counter()

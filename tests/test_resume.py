@@ -147,3 +147,13 @@ def test_only_the_damaged_run_of_a_job_is_planned_again(tmp_path, clean):
     log = first(work, "logs/runs/*.log").read_text()
     assert log.count("stored and sound, skipped") == len(kept) and f"[1/2] {runs[0].name}" in log
     assert_same_values(work, clean)
+
+
+def test_a_studys_values_do_not_depend_on_its_number_of_chunks(tmp_path, clean):
+    work = workflow_dir(tmp_path)
+    one_chunk = [c if not c.startswith("study_chunks=") else "study_chunks=1" for c in command(work)]
+    res = subprocess.run(one_chunk, cwd=work, capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    ours = pd.read_parquet(work / "results/ci_study/summary.parquet").drop(columns=WALL)
+    theirs = clean["results/ci_study/summary.parquet"]
+    pd.testing.assert_frame_equal(ours.sort_values("run_id", ignore_index=True), theirs, check_exact=True)

@@ -191,7 +191,11 @@ def run_config(cfg: DictConfig) -> dict:
 
 def run_id(cfg: DictConfig) -> str:
     """Readable and stable: <experiment|run>-<surface>-<objective>-p<order>-<hash of the resolved config>."""
-    data = run_config(cfg)
+    return run_id_of(run_config(cfg))
+
+
+def run_id_of(data: dict) -> str:
+    """:func:`run_id` of a resolved run config given as plain data."""
     digest = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:10]
     head = data["experiment"] or "run"
     return f"{head}-{data['surface']['name']}-{data['objective']['name']}-p{data['basis']['order']}-{digest}"
@@ -217,14 +221,18 @@ def lambda0_vector(b: dict, n_per_input: int) -> np.ndarray:
 
 def to_run_spec(cfg: DictConfig) -> RunSpec:
     """Validate ``cfg`` and convert it; raises :class:`ConfigError` naming the key."""
-    d = run_config(cfg)
+    return spec_of(run_config(cfg))
+
+
+def spec_of(d: dict) -> RunSpec:
+    """Validate a resolved run config given as plain data (a sweep index's) and convert it."""
     extra = unknown_keys(d)
     require(not extra, extra[0] if extra else "", "no such setting (added with '+'?); nothing would read it")
     check("n_output", d["n_output"])
     problem, options = planning_problem(d), planner_options(d)
     validate(problem, options)
     names = (d["experiment"], problem.model.surface.name, d["scenario"]["name"], d["objective"]["name"])
-    return RunSpec(run_id(cfg), *names, problem, options, d["n_output"], d)
+    return RunSpec(run_id_of(d), *names, problem, options, d["n_output"], d)
 
 
 def slip_model(d: dict) -> SlipModel:

@@ -7,7 +7,6 @@ carries ``slipplan`` provenance JSON in its schema metadata.
 
 from __future__ import annotations
 
-import dataclasses
 import datetime as dt
 import functools
 import importlib.metadata as md
@@ -106,11 +105,26 @@ def write_parquet(df: pd.DataFrame, path: Path, meta: dict, vouch_for=(), vouche
 
 def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_radius: float) -> pd.DataFrame:
     """The final plan's trajectory in the paper's original coordinates (theta, phi_i in rad)."""
+    return trajectories([(run_id, result, half_axle, wheel_radius)])
+
+
+def trajectories(runs: list) -> pd.DataFrame:
+    """The trajectories of (run_id, result, half axle l, wheel radius r) tuples, one after the other."""
+    parts = [_trajectory_columns(*run) for run in runs]
+    cols = {name: np.concatenate([part[name] for part in parts]) for name in TRAJECTORY_COLUMNS}
+    frame = pd.DataFrame(cols)
+    frame["run_id"] = frame["run_id"].astype("string")
+    for mode in ("mode1", "mode2"):
+        frame[mode] = pd.Categorical(frame[mode], dtype=MODES)
+    return frame
+
+
+def _trajectory_columns(run_id: str, result: PlanResult, half_axle: float, wheel_radius: float) -> dict:
     tr = result.trajectory
     x, n = tr.x, tr.t.size
     modes = np.asarray(WHEEL_MODES)[tr.driving.astype(int)]  # False: braking, True: driving
-    cols = {
-        "run_id": pd.Series([run_id] * n, dtype="string"),
+    return {
+        "run_id": np.full(n, run_id, dtype=object),
         "t": tr.t,
         "x": x[:, 0],
         "y": x[:, 1],
@@ -128,20 +142,24 @@ def trajectory_frame(run_id: str, result: PlanResult, half_axle: float, wheel_ra
         "s_L2": tr.s_long[:, 1],
         "s_S1": tr.s_lat[:, 0],
         "s_S2": tr.s_lat[:, 1],
-        "mode1": pd.Categorical(modes[:, 0], dtype=MODES),
-        "mode2": pd.Categorical(modes[:, 1], dtype=MODES),
+        "mode1": modes[:, 0],
+        "mode2": modes[:, 1],
         "v": np.hypot(x[:, 5], x[:, 6]),
         "energy_cum": tr.running_integrals[:, INTEGRAL_NAMES.index("energy_int")],
         "slip_cum": tr.running_integrals[:, INTEGRAL_NAMES.index("slip_int")],
     }
-    return pd.DataFrame(cols)[TRAJECTORY_COLUMNS]
 
 
 def iterations_frame(run_id: str, result: PlanResult) -> pd.DataFrame:
-    """One row per simulation of the run (:class:`~slipplan.planning.planner.Iteration`)."""
-    df = pd.DataFrame([dataclasses.asdict(it) for it in result.log], columns=ITERATION_COLUMNS[1:])
-    df.insert(0, "run_id", run_id)
-    return df.astype({"run_id": "string", "k": "int64", "n_steps": "int64", "accepted": "bool"})
+    """One row per simulation of the run (:class:`~slipplan.planning.problem.Iteration`)."""
+    return iterations([(run_id, result)])
+
+
+def iterations(runs: list) -> pd.DataFrame:
+    """The iterations of (run_id, result) pairs, one after the other."""
+    rows = [{"run_id": run_id, **vars(it)} for run_id, result in runs for it in result.log]
+    frame = pd.DataFrame(rows, columns=ITERATION_COLUMNS)
+    return frame.astype({"run_id": "string", "k": "int64", "n_steps": "int64", "accepted": "bool"})
 
 
 #: The summary's text columns (every other column is a number, a flag or a list of numbers).
@@ -153,8 +171,13 @@ SUMMARY_STRINGS = (
 
 def summary_frame(spec, result: PlanResult) -> pd.DataFrame:
     """One row: what was asked, what came out, the four integrals of Table 3."""
-    row = {**_asked(spec), **_outcome(result)}
-    return pd.DataFrame([row]).astype(dict.fromkeys(SUMMARY_STRINGS, "string"))
+    return summaries([(spec, result)])
+
+
+def summaries(runs: list) -> pd.DataFrame:
+    """One summary row per (spec, result) pair."""
+    rows = [{**_asked(spec), **_outcome(result)} for spec, result in runs]
+    return pd.DataFrame(rows).astype(dict.fromkeys(SUMMARY_STRINGS, "string"))
 
 
 def _asked(spec) -> dict:
@@ -227,15 +250,19 @@ CHUNK_FILES = ("trajectory.parquet", "iterations.parquet", "configs.parquet", "s
 def write_chunk(runs: list, out: Path, meta: dict) -> Path:
     """Write a chunk's (spec, result) pairs into ``out`` as CHUNK_FILES, the summary vouching for the rest."""
     out = Path(out)
-    configs = [pd.DataFrame({"run_id": [s.run_id], "config": [_yaml(s.resolved)]}) for s, _ in runs]
+    configs = [
+        pd.DataFrame(
+            {"run_id": [s.run_id for s, _ in runs], "config": [json.dumps(s.resolved) for s, _ in runs]}
+        )
+    ]
     tables = {
-        "trajectory.parquet": [trajectory_frame(s.run_id, r, *_scales(s)) for s, r in runs],
-        "iterations.parquet": [iterations_frame(s.run_id, r) for s, r in runs],
-        "configs.parquet": configs,
+        "trajectory.parquet": trajectories([(s.run_id, r, *_scales(s)) for s, r in runs]),
+        "iterations.parquet": iterations([(s.run_id, r) for s, r in runs]),
+        "configs.parquet": _concat(configs),
     }
-    for name, frames in tables.items():
-        write_parquet(_concat(frames), out / name, meta, vouched=True)
-    summary = _concat([summary_frame(s, r) for s, r in runs])
+    for name, frame in tables.items():
+        write_parquet(frame, out / name, meta, vouched=True)
+    summary = summaries(runs)
     write_parquet(summary, out / "summary.parquet", meta, vouch_for=[out / n for n in CHUNK_FILES[:-1]])
     return out
 
@@ -256,6 +283,7 @@ def stored_run_is_complete(out: Path) -> bool:
 
 
 def _yaml(data: dict) -> str:
-    from omegaconf import OmegaConf  # only for dumping plain data as YAML
+    """Plain data as YAML (libyaml's dumper where PyYAML has it: the config of every run is written)."""
+    import yaml
 
-    return OmegaConf.to_yaml(OmegaConf.create(data))
+    return yaml.dump(data, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), sort_keys=False)

@@ -25,11 +25,19 @@ from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
 from slipplan.app.atomic import write_atomic
-from slipplan.app.config import ConfigError, RunSpec, register_configs, run_config, run_id, to_run_spec
+from slipplan.app.config import (
+    ConfigError,
+    RunSpec,
+    register_configs,
+    run_config,
+    run_id,
+    spec_of,
+    to_run_spec,
+)
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 INDEX_DIR = Path(".snakemake") / "slipplan-index"
@@ -251,7 +259,7 @@ def sweep_index(name: str) -> list[dict]:
 def sweep_specs(name: str, indices: list[int]) -> list[RunSpec]:
     """The runs at ``indices`` of a sweep, validated, from the configs its index holds (no compose)."""
     index = sweep_index(name)
-    return [to_run_spec(OmegaConf.create(index[i]["config"])) for i in indices]
+    return [spec_of(index[i]["config"]) for i in indices]
 
 
 def balanced_chunks(index: list[dict], n_chunks: int) -> list[list[dict]]:
