@@ -10,9 +10,9 @@ STAMP := $(VENV)/.installed
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -r requirements.lock
-	$(BIN)/pip install --quiet --no-deps -e .
+	$(BIN)/pip install --quiet --quiet --upgrade pip
+	$(BIN)/pip install --quiet --quiet -r requirements.lock
+	$(BIN)/pip install --quiet --quiet --no-deps -e .
 	$(BIN)/python -m slipplan.app.demo  # compiles the numba kernels into their on-disk cache (~20 s, once)
 	touch $(STAMP)
 
@@ -34,7 +34,7 @@ test: $(STAMP) lint
 
 # The study on a real local SLURM cluster (as root): scripts/slurm/{up,down,test}.sh
 test-slurm: $(STAMP)
-	$(BIN)/pip install --quiet -r requirements-slurm.lock
+	$(BIN)/pip install --quiet --quiet -r requirements-slurm.lock
 	PYTHON=$(BIN)/python bash scripts/slurm/test.sh
 
 bench: $(STAMP)

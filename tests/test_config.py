@@ -118,7 +118,10 @@ def test_every_config_file_is_in_a_known_group():
         "sweep",
         "hydra",
     }
-    assert sorted(p.name for p in (CONF_DIR / "hydra").rglob("*.yaml")) == ["slurm.yaml"]  # the launcher
+    assert sorted(str(p.relative_to(CONF_DIR / "hydra")) for p in (CONF_DIR / "hydra").rglob("*.yaml")) == [
+        "help/slipplan.yaml",  # `slipplan --help`
+        "launcher/slurm.yaml",  # the submitit launcher
+    ]
     assert not (CONF_DIR / "surface").exists() and not (CONF_DIR / "robot").exists()  # no second copy
 
 
