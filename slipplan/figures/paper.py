@@ -184,7 +184,7 @@ def _time_panels(axes, letters, tr, base_tr, suffix="", opt_tr=None):
             draw_pair(a, shown(opt_tr), cols, names, unit, style=OPTIMUM_STYLE, suffix=" (optimum)")
         if k > 0:
             _scale_to(a, frames, cols)
-        a.legend(ncol=2)
+        a.legend(ncol=2, fontsize=6)
         panel_label(a, letters[k], title)
 
 
@@ -195,6 +195,7 @@ def six_panel(figure: str, run_dir, base_dir=None, out_stem=None, optimum_dir=No
     opt_tr, opt_s, drawn = _optimum(run_dir, optimum_dir)
     shown_opt = opt_tr if drawn else None
     fig, ax = new_figure(3, 2)
+    fig.subplots_adjust(right=0.93)  # room for panel (f)'s heading-rate axis on the right
     _path_panel(ax[0], tr, s, base_tr, base_s, modes=figure == "fig6", opt_tr=shown_opt)
     ax[1].plot(tr["t"], tr["theta"], color="k", label=_label(s))
     if base_dir:
