@@ -27,7 +27,7 @@ def _heatmap(ax, grid: pd.DataFrame, norm, title: str):
 def robustness_figure(table: pd.DataFrame, out_stem) -> list[str]:
     """(a) plan x executed surface, (b) plan x perturbation of its own surface; |(x, y)(T) - y_d| [m]."""
     fig, ax = new_figure(1, 2, width=14, height=6.0)
-    fig.subplots_adjust(left=0.12, right=0.92, bottom=0.24, wspace=0.45)
+    fig.subplots_adjust(left=0.16, right=0.92, bottom=0.24, wspace=0.62)  # row labels: plan (surface)
     table = table.assign(
         plan=table["plan_experiment"] + " (" + table["plan_surface"] + ")"
     )  # its own surface
