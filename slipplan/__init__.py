@@ -16,7 +16,7 @@ workflow, command lines) and ``figures``.
 
 from __future__ import annotations
 
-import importlib
+from slipplan.registry import lazy_attributes
 
 _PUBLIC = {
     "plan": "slipplan.planning.planner",
@@ -39,7 +39,4 @@ _PUBLIC = {
 __all__ = sorted(_PUBLIC)
 
 
-def __getattr__(name: str):
-    if name not in _PUBLIC:
-        raise AttributeError(f"module 'slipplan' has no attribute {name!r}")
-    return getattr(importlib.import_module(_PUBLIC[name]), name)
+__getattr__ = lazy_attributes(__name__, _PUBLIC)

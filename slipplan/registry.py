@@ -25,3 +25,14 @@ class LazyRegistry(Mapping):
 
     def __len__(self) -> int:
         return len(self._names)
+
+
+def lazy_attributes(package: str, public: dict[str, str]):
+    """A module ``__getattr__`` that loads each name of ``public`` (name -> module) on first use."""
+
+    def __getattr__(name: str):
+        if name not in public:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        return getattr(importlib.import_module(public[name]), name)
+
+    return __getattr__

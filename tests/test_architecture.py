@@ -70,3 +70,15 @@ def test_the_layer_check_finds_an_upward_import_and_a_library_the_core_must_not_
     assert violations("model", source) == ["slipplan.planning.planner", "pandas"]
     assert violations("app", "from slipplan.figures.style import save") == ["slipplan.figures.style"]
     assert violations("analysis", "import pandas\nfrom slipplan.planning import plan") == []
+
+
+def test_the_public_api_is_importable_from_the_package_and_importing_it_compiles_nothing():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, slipplan; assert not {'numba', 'scipy', 'pandas'} & set(sys.modules); "
+        "from slipplan import plan, PlanningProblem, simulate, SURFACES; "
+        "from slipplan.planning.planner import plan as p; assert plan is p and 'ice' in SURFACES"
+    )
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0

@@ -6,7 +6,7 @@ The names below load on first use, so that importing the problem's types compile
 
 from __future__ import annotations
 
-import importlib
+from slipplan.registry import lazy_attributes
 
 _PUBLIC = {
     "plan": "slipplan.planning.planner",
@@ -19,7 +19,4 @@ _PUBLIC = {
 __all__ = sorted(_PUBLIC)
 
 
-def __getattr__(name: str):
-    if name not in _PUBLIC:
-        raise AttributeError(f"module 'slipplan.planning' has no attribute {name!r}")
-    return getattr(importlib.import_module(_PUBLIC[name]), name)
+__getattr__ = lazy_attributes(__name__, _PUBLIC)
