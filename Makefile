@@ -23,7 +23,7 @@ install: $(STAMP)
 NOISE := ^(Job stats:|Select jobs to execute|Execute [0-9]+ jobs|Using shell|Provided cores|Rules claiming|Conda environments|Assuming unrestricted|Using workflow specific profile|Finished jobid|job +count$$|-+ +-+$$|total +[0-9]+$$|[a-z_0-9]+ +[0-9]+$$|\[[A-Z][a-z]{2} [A-Z][a-z]{2} )
 
 reproduce: $(STAMP)
-	$(BIN)/snakemake --cores 2 2>&1 | grep --line-buffered -vE '$(NOISE)'
+	$(BIN)/snakemake --cores 2 --quiet rules host 2>&1 | grep --line-buffered -vE '$(NOISE)'
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
