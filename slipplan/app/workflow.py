@@ -93,18 +93,25 @@ def composer():
 
     def compose_one(overrides: list[str]) -> DictConfig:
         parsed = parser.parse_overrides(list(overrides))
-        group_choices = [o for o in parsed if o.key_or_group in groups or o.package is not None]
+        group_choices = [o for o in parsed if _composed_with(o, groups)]
         leaf = [o for o in group_choices if o.key_or_group in leaves and o.package is None and not o.is_add()]
         context = tuple(o.input_line for o in group_choices if o not in leaf)
         cfg = copy.deepcopy(cached(context))
         for choice in leaf:
             section = cached((*context, choice.input_line))[choice.key_or_group]
             cfg[choice.key_or_group] = copy.deepcopy(section)
-        values = [o for o in parsed if o.key_or_group not in groups and o.package is None]
+        values = [o for o in parsed if not _composed_with(o, groups)]
         ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
         return cfg
 
     return compose_one
+
+
+def _composed_with(override, groups) -> bool:
+    """True for an override that changes the defaults list or Hydra's own config (``hydra/launcher=slurm``,
+    ``hydra.sweep.dir=...``): it goes into the compose; every other one is applied after it."""
+    key = override.key_or_group
+    return key in groups or "/" in key or override.package is not None or override.is_hydra_override()
 
 
 @functools.cache
