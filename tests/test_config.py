@@ -146,11 +146,16 @@ def test_composing_a_sweep_once_gives_every_run_the_config_of_its_own_compose(sw
 
 
 def test_hydra_overrides_of_a_multirun_are_composed_not_taken_for_settings():
-    """`slipplan -m hydra/launcher=slurm hydra.sweep.dir=...` (the SLURM path) validates like any multirun."""
+    """`slipplan -m hydra/launcher=slurm hydra.sweep.dir=...` (the SLURM path) validates like any multirun;
+    here with Hydra's own `hydra/job_logging` group, which needs no launcher plugin installed."""
     from slipplan.app.config import run_config
     from slipplan.app.workflow import compose_runs, validate_jobs
 
-    overrides = ["hydra/launcher=slurm", "experiment=table3_2b,table3_2b_slip", "hydra.sweep.dir=/tmp/x"]
+    overrides = [
+        "hydra/job_logging=disabled",
+        "experiment=table3_2b,table3_2b_slip",
+        "hydra.sweep.dir=/tmp/x",
+    ]
     assert validate_jobs(overrides, multirun=True) == 2
-    one = ["hydra/launcher=slurm", "hydra.sweep.dir=/tmp/x", "experiment=table3_2b", "n_output=101"]
+    one = ["hydra/job_logging=disabled", "hydra.sweep.dir=/tmp/x", "experiment=table3_2b", "n_output=101"]
     assert run_config(compose_runs([one])[0]) == run_config(compose_run(one))
