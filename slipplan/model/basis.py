@@ -54,6 +54,20 @@ class FourierBasis:
         rows = self.rows(t)
         return rows @ lam.reshape(self.n_inputs, self.n_per_input).T
 
+    def mean_rows(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The mean of P(t) over each [a_j, b_j], shape (len(a), 2p + 1) (in closed form).
+
+        ``mean_rows(a, b) @ lambda_i`` is the torque that, held over [a, b], has the impulse of u_i.
+        """
+        a, b = np.atleast_1d(np.asarray(a, dtype=float)), np.atleast_1d(np.asarray(b, dtype=float))
+        out = np.empty((a.size, self.n_per_input))
+        out[:, 0] = 1.0
+        for k in range(1, self.order + 1):
+            w = k * self.omega
+            out[:, 2 * k - 1] = (np.cos(w * a) - np.cos(w * b)) / (w * (b - a))
+            out[:, 2 * k] = (np.sin(w * b) - np.sin(w * a)) / (w * (b - a))
+        return out
+
     def gram(self, weight: tuple[float, ...] | None = None) -> np.ndarray:
         """Q = int_0^T Ps^T Gamma Ps dt (diagonal by orthogonality): energy = lambda^T Q lambda / 2."""
         weight = (1.0,) * self.n_inputs if weight is None else weight

@@ -129,3 +129,22 @@ class SlipModel:
         p[P_GAMMA1], p[P_GAMMA2] = self.energy_weight
         p[P_LOAD_SPLIT] = self.wheel_load_split
         return p
+
+
+def with_friction_and_mass(
+    p: np.ndarray, friction: float, mass: float, load_follows_mass: bool
+) -> np.ndarray:
+    """The packed parameters ``p`` with mu(s) scaled by ``friction`` (c1 and c3) and the mass by ``mass``.
+
+    The same array as packing the model with ``Surface(c1 friction, c2, c3 friction)`` and the
+    mass times ``mass`` (the peak slip does not change; the peak friction scales), without building
+    one; F_Z follows the mass when ``load_follows_mass`` (``wheel_load`` None: F_Z = m g / 2).
+    """
+    q = p.copy()
+    q[P_C1] *= friction
+    q[P_C3] *= friction
+    q[P_PEAK_FRICTION] *= friction
+    q[P_MASS] *= mass
+    if load_follows_mass:
+        q[P_WHEEL_LOAD] *= mass
+    return q

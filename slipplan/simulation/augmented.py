@@ -3,7 +3,9 @@
 Layout of z (n_sens = s with sensitivities, 0 without):
 
     z[0:10]                     x, the state
-    z[10 + 10 j : 20 + 10 j]    column j of J(t), J_dot = A J + B Ps  (Eq. 45), J(0) = 0
+    z[10 + 10 j : 20 + 10 j]    column j of J(t), J_dot = A J + B Ps  (Eq. 45), J(0) = 0;
+                                a column j >= s is unforced, J_dot = A J: started at a unit
+                                vector it is a column of the state transition matrix
     z[q : q + 4], q = 10 + 10 s the running integrals of Table 3:
                                 1/2 u^T Gamma u, |A(w) w_dot|^2, v^T v, v_dot^T v_dot
     z[q + 4 : q + 4 + s]        int dH/dx J dt, H = |A w_dot|^2: the slip task Jacobian (Eq. 44)
@@ -114,8 +116,9 @@ def augmented_rhs_into(t, z, p, lam, order, omega, n_sens, dz):
             dz[o + 5 + k] = v
         if j < b:
             dz[o + 8] += gain * row[j]
-        else:
+        elif j < 2 * b:
             dz[o + 9] += gain * row[j - b]
+        # columns j >= 2b are unforced: d x(t) / d x(t0), when z0 starts them at the identity
         g = 0.0
         for k in range(N_STATE):
             g += gh[k] * z[o + k]

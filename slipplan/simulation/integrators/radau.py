@@ -38,7 +38,10 @@ def _solve(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool) -> A
             raise BudgetExceeded(SimulationStatus.work_limit)
         if time.perf_counter() > system.deadline:
             raise BudgetExceeded(SimulationStatus.time_limit)
-        return augmented_rhs(t, z, *args)
+        dz = augmented_rhs(t, z, *args)
+        if not np.all(np.isfinite(dz)):  # a state far out of range: a failure, not an exception
+            raise BudgetExceeded(SimulationStatus.failed)
+        return dz
 
     try:
         sol = solve_ivp(
@@ -55,6 +58,12 @@ def _solve(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool) -> A
         )
     except BudgetExceeded as stop:
         return Attempt(t_out[:1], z0[None, :], stop.status, f"Radau: {stop.status.value}")
+    except ValueError as err:  # scipy's LU of a non-finite Jacobian
+        if "infs or NaNs" not in str(err):
+            raise
+        return Attempt(
+            t_out[:1], z0[None, :], SimulationStatus.failed, f"Radau: {SimulationStatus.failed.value}"
+        )
     stats = (0, int(sol.nfev), int(sol.njev))  # solve_ivp does not report its step count
     if sol.status != 0 or not np.all(np.isfinite(sol.y)):
         return Attempt(t_out[:1], z0[None, :], SimulationStatus.failed, f"Radau: {sol.message}")
