@@ -89,6 +89,34 @@ LIMITS: dict[str, Interval] = {
     "planner.optimality_tol": Interval(1e-12, 1.0),  # optimal: relative to the gradient at the warm start
     "planner.optimizer_max_iter": Interval(1, 1e5, integer=True),  # optimal
     "n_output": Interval(2, 1e5, integer=True),
+    # closed-loop tracking (slipplan.tracking)
+    "tracking.sample_period": Interval(1e-4, 10.0),  # s; it must also divide T
+    "tracking.position_noise": Interval(0.0, 10.0),  # m
+    "tracking.heading_noise": Interval(0.0, 3.2),  # rad
+    "tracking.seed": Interval(0, 2**32 - 1, integer=True),
+    "tracking.delay_samples": Interval(0, 1, integer=True),
+    "tracking.torque_limit": Interval(0.0, 1e4, lo_open=True),  # N m
+    "truth.mass_factor": Interval(0.1, 10.0),
+    "truth.c1_factor": Interval(0.1, 10.0),
+    "controller.q_position": Interval(0.0, 1e12),
+    "controller.q_heading": Interval(0.0, 1e12),
+    "controller.q_velocity": Interval(0.0, 1e12),
+    "controller.q_wheel_speed": Interval(0.0, 1e12),
+    "controller.r": Interval(0.0, 1e12, lo_open=True),
+    "controller.terminal_factor": Interval(0.0, 1e12),
+    "controller.iterations": Interval(1, 100, integer=True),  # nmpc: Gauss-Newton steps per sample
+    "controller.every": Interval(1, 1e5, integer=True),  # nmpc: re-plan every this many samples
+    "controller.damping": Interval(0.0, 1e3),  # nmpc: relative damping of the pseudo-inverses
+    "controller.tracking_weight": Interval(0.0, 1.0),  # nmpc: the tracking task's share of its step
+    "controller.trust_radius": Interval(1e-3, 1e3),  # nmpc: |dlambda| <= trust_radius max(|lambda|, 1)
+    "controller.step_fraction": Interval(0.0, 1.0, lo_open=True),  # nmpc: ECSA's gamma0 per step
+    "controller.adapt_gain": Interval(0.0, 1.0, lo_open=True),  # nmpc: the friction estimator's step share
+    "controller.max_steps": Interval(1, 1e7, integer=True),  # nmpc: steps of each of its simulations
+    "controller.tail_samples": Interval(0, 1e5, integer=True),  # nmpc: the held-torque tail
+    "controller.k_x": Interval(0.0, 1e4),  # backstepping: 1/s
+    "controller.k_y": Interval(0.0, 1e4),  # backstepping: 1/m^2
+    "controller.k_theta": Interval(0.0, 1e4),  # backstepping: 1/m
+    "controller.k_wheel": Interval(0.0, 1e4),  # backstepping: 1/s
 }
 LIMITS["objective.decay1"] = LIMITS["planner.decay[1]"]  # the objective's own gamma1 (planner.decay[1] null)
 LIMITS["basis.lambda0_head"] = LIMITS["basis.lambda0_tail"] = LIMITS["basis.lambda0"]

@@ -14,11 +14,12 @@ LAYERS = {
     "model": 1,
     "simulation": 2,
     "planning": 3,
-    "analysis": 4,
-    "app": 5,
-    "figures": 5,
+    "tracking": 4,
+    "analysis": 5,
+    "app": 6,
+    "figures": 6,
 }
-NUMERICAL_CORE = ("model", "simulation", "planning")
+NUMERICAL_CORE = ("model", "simulation", "planning", "tracking")
 FORBIDDEN_IN_CORE = ("hydra", "omegaconf", "pandas", "matplotlib", "pyarrow")
 MODULES = sorted(p for p in PACKAGE.rglob("*.py") if p.parent != PACKAGE or p.name != "__init__.py")
 

@@ -1,0 +1,19 @@
+"""``adaptive_nmpc``: :mod:`~slipplan.tracking.controllers.nmpc` with its model estimator on.
+
+The same controller and keys as ``nmpc``; only ``adapt`` defaults to true: the prediction model's
+friction scale and mass are estimated from the measured velocities at every sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from slipplan.tracking.controllers import nmpc
+
+Controller = nmpc.Controller
+STATELESS = nmpc.STATELESS
+
+
+@dataclass(frozen=True)
+class Settings(nmpc.Settings):
+    adapt: bool = True

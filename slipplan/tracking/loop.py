@@ -1,0 +1,100 @@
+"""The closed loop: a sampled controller driving the true model under a zero-order hold.
+
+At each t_k = k Ts the controller receives the measured state (the true state plus the
+options' pose noise, ``delay_samples`` late) and returns torques held over [t_k, t_k+1); the
+plant integrates the true model over the interval with the reference's integrator options
+(:func:`slipplan.simulation.sampled.held_step`: the tolerances, step budget and fallback of
+planning).  Every applied torque is stored, so the run can be replayed open loop.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipplan.model.dynamics import N_STATE
+from slipplan.model.params import P_HALF_AXLE, SlipModel
+from slipplan.simulation.augmented import INTEGRAL_NAMES
+from slipplan.simulation.sampled import held_step
+from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.reference import SampledReference
+
+
+class LoopStatus(enum.Enum):
+    """How a closed-loop run ended; each value is its message."""
+
+    completed = "The closed loop ran to T."
+    plant_failure = "The true model's integration failed; the run ends at the last sample it reached."
+
+
+@dataclass
+class ClosedLoop:
+    """One closed-loop run, sampled at t_k; the arrays end where the run ended."""
+
+    t: np.ndarray  # (n + 1,) the samples reached
+    x: np.ndarray  # (n + 1, 10) the true states
+    measured: np.ndarray  # (n, 10) what the controller was sent at each sample
+    u: np.ndarray  # (n, 2) the torques applied over [t_k, t_k+1)
+    saturated: np.ndarray  # (n,) bool: u_k was clipped to the torque limit
+    compute_s: np.ndarray  # (n,) the controller's wall time at each sample (a measurement only)
+    integrals: dict[str, float]  # Table 3's four integrals over the run, on the true model
+    status: LoopStatus
+    message: str
+
+
+def measurement_noise(options: TrackingOptions, n: int, half_axle: float) -> np.ndarray:
+    """(n, 10): Gaussian noise on x, y (sigma ``position_noise``) and l theta (l ``heading_noise``)."""
+    noise = np.zeros((n, N_STATE))
+    if options.noisy:
+        rng = np.random.default_rng(options.seed)
+        sigma = np.array([options.position_noise, options.position_noise, half_axle * options.heading_noise])
+        noise[:, :3] = rng.standard_normal((n, 3)) * sigma
+    return noise
+
+
+def closed_loop(
+    reference: SampledReference, controller, plant: SlipModel, options: TrackingOptions
+) -> ClosedLoop:
+    """Drive ``plant`` from the plan's start with ``controller`` (built on ``reference``) to T."""
+    n, ts = reference.n_samples, reference.sample_period
+    p = plant.pack()
+    noise = measurement_noise(options, n, p[P_HALF_AXLE])
+    x = np.empty((n + 1, N_STATE))
+    x[0] = reference.problem.x0
+    measured, u = np.empty((n, N_STATE)), np.empty((n, 2))
+    saturated, compute = np.zeros(n, dtype=bool), np.empty(n)
+    totals = dict.fromkeys(INTEGRAL_NAMES, 0.0)
+    limit = math.inf if options.torque_limit is None else options.torque_limit
+    status, message, reached = LoopStatus.completed, LoopStatus.completed.value, n
+    for k in range(n):
+        measured[k] = x[k] + noise[k]
+        j = max(k - options.delay_samples, 0)
+        start = time.perf_counter()
+        wanted = np.asarray(controller.control(k, j, measured[j]), dtype=float)
+        compute[k] = time.perf_counter() - start
+        u[k] = np.clip(wanted, -limit, limit)
+        saturated[k] = bool(np.any(u[k] != wanted))
+        step = held_step(plant, u[k], x[k], ts, options=reference.options, p=p)
+        if not step.success:
+            status, reached = LoopStatus.plant_failure, k
+            message = f"{LoopStatus.plant_failure.value} At t = {k * ts:g} s: {step.message}"
+            break
+        x[k + 1] = step.x
+        for name in INTEGRAL_NAMES:
+            totals[name] += step.integrals[name]
+    m = reached
+    return ClosedLoop(
+        reference.t[: m + 1],
+        x[: m + 1],
+        measured[:m],
+        u[:m],
+        saturated[:m],
+        compute[:m],
+        totals,
+        status,
+        message,
+    )

@@ -1,0 +1,47 @@
+"""How a closed loop is sampled and measured (config keys ``tracking.<field>``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from slipplan.validation import InvalidValue, check
+
+#: How the plan's torque is brought to a sample interval [t_k, t_k + Ts):
+#: "left" u(t_k); "mean" the interval's mean of u(t) (the same impulse);
+#: "corrected" the mean, then Gauss-Newton on the held torques until the nominal sampled
+#: trajectory meets the target within the plan's tolerance.
+HOLDS = ("left", "mean", "corrected")
+
+
+@dataclass(frozen=True)
+class TrackingOptions:
+    """The sampled loop: period, reference hold, measurement noise and delay, torque limit.
+
+    sample_period : Ts [s]; it must divide the plan's horizon T.
+    hold : one of :data:`HOLDS`, the reference torques every controller starts from.
+    position_noise, heading_noise : sigma [m] and [rad] of the Gaussian noise added to the
+        measured x, y and theta (0: exact measurement); the velocities are measured exactly.
+    seed : the noise generator's seed (numpy's default_rng).
+    delay_samples : the measurement reaches the controller this many samples late (0 or 1).
+    torque_limit : |u_i| <= this [N m] (None: no limit); a clipped sample counts as saturated.
+    """
+
+    sample_period: float = 0.05
+    hold: str = "corrected"
+    position_noise: float = 0.0
+    heading_noise: float = 0.0
+    seed: int = 0
+    delay_samples: int = 0
+    torque_limit: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.hold not in HOLDS:
+            raise InvalidValue(f"tracking.hold: must be one of {HOLDS}, got {self.hold!r}")
+        for key in ("sample_period", "position_noise", "heading_noise", "seed", "delay_samples"):
+            check(f"tracking.{key}", getattr(self, key))
+        if self.torque_limit is not None:
+            check("tracking.torque_limit", self.torque_limit)
+
+    @property
+    def noisy(self) -> bool:
+        return self.position_noise > 0 or self.heading_noise > 0
