@@ -1,5 +1,5 @@
 # slipplan: the paper's twelve runs, Table 3 and Figs. 3-10 (`snakemake --cores 2`),
-# and the study sweep (`snakemake --cores 2 study`).
+# the study sweep (`snakemake --cores 2 study`) and closed-loop tracking (`snakemake --cores 2 tracking`).
 # Snakemake owns the paths; Hydra (conf/) owns the parameters. Rules only call slipplan's commands.
 import os
 from pathlib import Path
@@ -8,8 +8,9 @@ import sys
 from slipplan.app.integrity import remove_damaged
 from slipplan.app.resume import clear_stale_locks, outputs_of_missing_inputs, record_owner
 from slipplan.app.store import CHUNK_FILES, RUN_FILES  # what a stored chunk, and a run directory, holds
+from slipplan.app.track import TRACKING_FILES  # what a chunk of the tracking matrix holds
 from slipplan.app.config import ConfigError
-from slipplan.app.workflow import balanced_chunks, check_sweep, override_value, sweep_index
+from slipplan.app.workflow import CONF_DIR, balanced_chunks, check_sweep, override_value, sweep_index
 from slipplan.figures.paper import FIGURE_RUNS
 
 BIN = os.path.dirname(sys.executable)  # the environment snakemake runs in holds the slipplan commands
@@ -66,7 +67,8 @@ onstart:
 
 onsuccess:
     made = [p for p in ("results/table3.md", "results/summary.parquet", "results/robustness.parquet",
-                        f"results/{STUDY}/summary.parquet", "results/calibration.parquet") if Path(p).exists()]
+                        f"results/{STUDY}/summary.parquet", "results/calibration.parquet", "results/tracking.parquet")
+            if Path(p).exists()]
     if made:
         print("slipplan: done. " + ", ".join(made) + "; figures: paper_figures/; every run: results/runs/."
               "\n  An HTML report with the figures and their captions: snakemake --report report.html", file=sys.stderr)
@@ -341,6 +343,82 @@ rule study_figure:
         f"{{params.bin}}/slipplan-figure study --summary {{input.summary}} --out paper_figures/{STUDY_FIGURE} > {{log}} 2>&1"
 
 
+# --- closed-loop tracking: every paper plan x the mismatch matrix of conf/track.yaml ------------
+TRACKING_CHUNKS = int(config.get("tracking_chunks", 2))
+PLAN_DIRS = [f"results/runs/{r['run_id']}" for r in PAPER]
+# overrides of conf/track.yaml for the matrix, e.g. --config tracking_set="matrix.seeds=[1] tracking.sample_period=0.02"
+TRACKING_SET = " ".join(f"--set {o}" for o in str(config.get("tracking_set", "")).split())
+TRACKING_CASE = config.get("tracking_case", "fig3/snow")  # <experiment>/<perturbation> of tracking_paths.png
+
+
+rule tracking:
+    input:
+        "results/tracking.parquet",
+        "paper_figures/tracking.png",
+        "paper_figures/tracking_paths.png",
+
+
+rule tracking_chunk:
+    input:
+        [f"{d}/{f}" for d in PLAN_DIRS for f in ("summary.parquet", "config.yaml")],
+        str(CONF_DIR / "track.yaml"),
+    output:
+        [f"results/tracking/chunks/{{chunk}}/{f}" for f in TRACKING_FILES],
+    log:
+        "logs/tracking/chunk_{chunk}.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+        chunks=TRACKING_CHUNKS,
+        plans=" ".join(PLAN_DIRS),
+        overrides=TRACKING_SET,
+    shell:
+        "{params.bin}/slipplan-track --matrix --chunk {wildcards.chunk} --chunks {params.chunks} {params.overrides} "
+        "--out results/tracking/chunks/{wildcards.chunk} {params.plans} > {log} 2>&1"
+
+
+rule tracking_table:
+    input:
+        tables=expand("results/tracking/chunks/{chunk}/tracking.parquet", chunk=range(TRACKING_CHUNKS)),
+        trajectories=expand("results/tracking/chunks/{chunk}/trajectories.parquet", chunk=range(TRACKING_CHUNKS)),
+    output:
+        table="results/tracking.parquet",
+        trajectories="results/tracking/trajectories.parquet",
+    log:
+        "logs/tracking/table.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+    shell:
+        "({params.bin}/slipplan-aggregate summary --out {output.trajectories} {input.trajectories} && "
+        "{params.bin}/slipplan-aggregate summary --out {output.table} {input.tables}) > {log} 2>&1"
+
+
+rule tracking_figures:
+    input:
+        table="results/tracking.parquet",
+        trajectories="results/tracking/trajectories.parquet",
+        code=FIGURE_CODE,
+    output:
+        png=report("paper_figures/tracking.png", caption="report/tracking.rst", category="Tracking"),
+        pdf="paper_figures/tracking.pdf",
+        paths=report("paper_figures/tracking_paths.png", caption="report/tracking_paths.rst", category="Tracking"),
+        paths_pdf="paper_figures/tracking_paths.pdf",
+    log:
+        "logs/figures/tracking.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+        case=TRACKING_CASE,
+    shell:
+        "({params.bin}/slipplan-figure tracking --table {input.table} --out paper_figures/tracking && "
+        "{params.bin}/slipplan-figure tracking_paths --table {input.table} --trajectories {input.trajectories} "
+        "--case {params.case:q} --out paper_figures/tracking_paths) > {log} 2>&1"
+
+
 # --- resuming: last, once every rule is declared ------------------------------------------------
 def resume_here():
     """A stale lock removed; every stored file checked, a damaged one deleted so that it is redone."""
@@ -348,8 +426,10 @@ def resume_here():
         print(f"slipplan: removed the lock of a workflow that no longer runs: {lock}", file=sys.stderr)
     runs = [f"results/runs/{r['run_id']}/summary.parquet" for r in PAPER + STOP_RULE_RUNS + OPTIMUM]
     aggregates = ["results/summary.parquet", "results/table3.parquet", "results/robustness.parquet",
-                  "results/calibration.parquet", f"results/{STUDY}/summary.parquet"]
+                  "results/calibration.parquet", f"results/{STUDY}/summary.parquet", "results/tracking.parquet",
+                  "results/tracking/trajectories.parquet"]
     chunks = [str(p) for p in Path("results").glob("*/chunks/*/summary.parquet")]
+    chunks += [str(p) for p in Path("results").glob("tracking/chunks/*/tracking.parquet")]
     redo = "a run without --dry-run recomputes it" if workflow.dryrun else "it will be recomputed"
     for path, why in remove_damaged(runs + aggregates + chunks, dry_run=workflow.dryrun):
         print(f"slipplan: {path} is damaged ({why}); {redo}", file=sys.stderr)

@@ -120,6 +120,31 @@ def with_integrator(options, method: str):
     return dataclasses.replace(options, simulation=dataclasses.replace(options.simulation, integrator=method))
 
 
+def tracking_figures() -> dict[str, float]:
+    """NMPC's p95 wall time per sample (Fig. 3's plan on snow, default Ts and budget), Ts, TV-LQR gains."""
+    import numpy as np
+
+    from slipplan.tracking.controllers import nmpc, tvlqr
+    from slipplan.tracking.loop import closed_loop
+    from slipplan.tracking.options import TrackingOptions
+    from slipplan.tracking.reference import sample_plan
+    from slipplan.tracking.truth import Mismatch, true_model
+
+    problem, options = paper_problem("fig3")
+    tracking = TrackingOptions()
+    reference = sample_plan(problem, plan(problem, options, n_output=0).lam, tracking.sample_period)
+    snow = true_model(problem.model, Mismatch(surface="snow"))
+    closed_loop(reference, nmpc.Controller(reference), snow, tracking)  # warm-up
+    steps = np.concatenate(
+        [closed_loop(reference, nmpc.Controller(reference), snow, tracking).compute_s for _ in range(REPEATS)]
+    )
+    return {
+        "nmpc_step_ms_p95": float(np.percentile(steps, 95) * 1e3),
+        "tracking_sample_period_ms": tracking.sample_period * 1e3,
+        "tvlqr_gains_s": median_time(lambda: tvlqr.Controller(reference)),
+    }
+
+
 def main() -> None:
     results: dict[str, float] = {}
     problem, opts = paper_problem("fig3")
@@ -155,6 +180,7 @@ def main() -> None:
         lambda: [plan(p, o) for p, o in problems_lsoda], repeats=3
     )
     results |= study_overhead()
+    results |= tracking_figures()
     results["cli_error_s"] = statistics.median(new_process_s(["surfce=snow"]) for _ in range(3))
     results["cli_help_s"] = statistics.median(new_process_s(["--help"]) for _ in range(3))
     results["cold_process_cached_s"] = statistics.median(cold_process_s(None) for _ in range(3))

@@ -31,6 +31,47 @@ def paper_runs(summary: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def tracking_headline(t: pd.DataFrame) -> str:
+    """docs/tracking.md's table: terminal position error per controller and kind of mismatch."""
+    clean = t[~t["noisy"]]
+    own = clean["truth_surface"] == clean["plan_surface"]
+    surface = (~own) & (clean["status"] == "completed")
+    kinds = {
+        "none": own & (clean["perturbation"] == "none"),
+        "mass x0.9, x1.1": own & clean["perturbation"].isin(["mass x0.9", "mass x1.1"]),
+        "mass x1.2": own & (clean["perturbation"] == "mass x1.2"),
+        "k_s, c1, eps": own & clean["perturbation"].str.match(r"^(k_s|c1|eps)"),
+        "other surface, reachable": surface,
+    }
+    lines = ["| mismatch (no noise) | cells | " + " | ".join(dict.fromkeys(t["controller"])) + " |"]
+    lines.append("| --- | --- |" + " --- |" * t["controller"].nunique())
+    for name, mask in kinds.items():
+        sub = clean[mask]
+        cols = []
+        for c in dict.fromkeys(t["controller"]):
+            e = sub[sub["controller"] == c]["position_error"]
+            cols.append(f"{e.median():.2g} / {e.max():.2g}")
+        lines.append(f"| {name} | {int(mask.sum() / t['controller'].nunique())} | " + " | ".join(cols) + " |")
+    noisy = t[t["noisy"] & (t["perturbation"] == "none")]
+    cols = [
+        f"{noisy[noisy['controller'] == c]['position_error'].median():.2g} / "
+        f"{noisy[noisy['controller'] == c]['position_error'].max():.2g}"
+        for c in dict.fromkeys(t["controller"])
+    ]
+    lines.append(
+        f"| none, pose noise | {len(noisy) // t['controller'].nunique()} | " + " | ".join(cols) + " |"
+    )
+    within = clean[surface & (clean["controller"] == "nmpc")]["position_error"]
+    zoh = t.drop_duplicates("plan_run_id")["left_hold_error"]
+    wall = t[t["controller"] == "nmpc"]["step_wall_p95_ms"]
+    return "\n".join(lines) + (
+        f"\nnmpc within 2 cm on {int((within < 0.02).sum())} of {within.size} reachable other-surface cells"
+        f"\nzero-order hold u(t_k), no feedback: {zoh.min():.3g}-{zoh.max():.3g} m"
+        f"\nnmpc p95 wall per sample: median over runs {wall.median():.3g} ms, max {wall.max():.3g} ms"
+        f"\nstatus: {t['status'].value_counts().to_dict()}"
+    )
+
+
 def main() -> None:
     results = Path("results")
     print(paper_runs(pd.read_parquet(results / "summary.parquet")))
@@ -46,6 +87,9 @@ def main() -> None:
     print(f"mass +-10 %: position error {lo:.2f}-{hi:.2f} m")
     median, worst = own["position_error"].median(), own["position_error"].max()
     print(f"another surface: median {median:.2f} m, max {worst:.2f} m")
+    tracking = results / "tracking.parquet"
+    if tracking.exists():
+        print(tracking_headline(pd.read_parquet(tracking)))
     study = results / "study" / "summary.parquet"
     if study.exists():
         s = pd.read_parquet(study)

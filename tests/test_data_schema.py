@@ -10,7 +10,11 @@ from slipplan.analysis.paper import TABLE3
 from slipplan.analysis.table3 import comparison
 from slipplan.app.aggregate import robustness_table
 from slipplan.app.store import provenance, write_chunk, write_run
+from slipplan.app.track import track_plan, write_tracking
 from slipplan.planning import plan
+from slipplan.tracking.controllers.open_loop import Settings as OpenLoopSettings
+from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.truth import Mismatch
 from tests.conftest import paper_spec
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "data.md"
@@ -40,6 +44,13 @@ def written(tmp_path_factory):
     tables["configs.parquet"] = pd.read_parquet(chunk / "configs.parquet")
     tables["robustness.parquet"] = robustness_table([str(run_dir)])
     tables["table3.parquet"] = table3_of(tables["summary.parquet"].iloc[0])
+    cells = [(Mismatch(mass_factor=1.1), TrackingOptions())]
+    rows, frames = track_plan(
+        run_dir, None, TrackingOptions(), {"open_loop": OpenLoopSettings()}, cells=cells
+    )
+    write_tracking(rows, frames, root / "tracking", provenance({}))
+    tables["tracking.parquet"] = pd.read_parquet(root / "tracking" / "tracking.parquet")
+    tables["trajectories.parquet"] = pd.read_parquet(root / "tracking" / "trajectories.parquet")
     return tables
 
 
@@ -59,7 +70,7 @@ def table3_of(row: pd.Series) -> pd.DataFrame:
 def test_every_stored_table_is_documented():
     assert set(documented()) == {
         "trajectory.parquet", "iterations.parquet", "summary.parquet", "configs.parquet",
-        "table3.parquet", "robustness.parquet",
+        "table3.parquet", "robustness.parquet", "tracking.parquet", "trajectories.parquet",
     }  # fmt: skip
 
 

@@ -90,3 +90,30 @@ def test_a_lost_run_recomputes_only_its_job(small_workflow):
     run_jobs = {line.split()[0] for line in out.splitlines() if line.startswith("paper_runs_")}
     assert len(run_jobs) == 1, out  # one of the two run jobs (a dry run prints its job table twice)
     assert "rule summary:" in out and "rule figure_fig10:" in out
+
+
+SMALL_MATRIX = (
+    "tracking_set=matrix.controllers=[open_loop,tvlqr,nmpc] matrix.surfaces=[snow] matrix.mass_factor=[1.1] "
+    "matrix.lateral_attenuation=[] matrix.c1_factor=[] matrix.contact_speed_eps=[] matrix.seeds=[1]"
+)
+
+
+def test_the_tracking_workflow_drives_every_plan_and_draws_its_figures(small_workflow):
+    import pandas as pd
+
+    work, _ = small_workflow
+    config = ("--config", "sweep=ci", SMALL_MATRIX, "tracking_case=table3_2b/mass x1.1")
+    res = snakemake(*config, "--", "tracking", cwd=work, snakefile=work / "Snakefile")
+    assert res.returncode == 0, res.stdout + res.stderr
+    table = pd.read_parquet(work / "results/tracking.parquet")
+    # 2 plans x (nominal, snow, mass x1.1) x (no noise, seed 1) x 3 controllers
+    assert len(table) == 2 * 3 * 2 * 3 and set(table["controller"]) == {"open_loop", "tvlqr", "nmpc"}
+    heavy = table[(table["perturbation"] == "mass x1.1") & ~table["noisy"]].set_index(
+        ["plan_experiment", "controller"]
+    )
+    assert (heavy.xs("nmpc", level=1)["position_error"] < 1e-3).all()
+    assert (heavy.xs("open_loop", level=1)["position_error"] > 0.01).all()
+    for figure in ("tracking", "tracking_paths"):
+        assert (work / f"paper_figures/{figure}.png").stat().st_size > 10_000
+    again = snakemake("-n", *config, "--", "tracking", cwd=work, snakefile=work / "Snakefile")
+    assert "Nothing to be done" in again.stdout + again.stderr

@@ -11,13 +11,18 @@ import argparse
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(prog="slipplan-figure", description=__doc__)
-    ap.add_argument("figure", help="fig3 ... fig10, table3, study, robustness, calibration or slip_accrual")
+    ap.add_argument(
+        "figure",
+        help="fig3 ... fig10, table3, study, robustness, calibration, slip_accrual, tracking, tracking_paths",
+    )
     ap.add_argument("--run", help="the run directory the figure shows")
     ap.add_argument("--overlay", help="a 0S run directory drawn dashed")
     ap.add_argument("--optimum", help="the optimal plan's run directory, drawn dotted where it differs")
     ap.add_argument("--summary", help="study summary Parquet (for `study`)")
     ap.add_argument("--table", help="results/table3.parquet, robustness.parquet or calibration.parquet")
     ap.add_argument("--runs", nargs="*", help="run directories (for `slip_accrual`)")
+    ap.add_argument("--trajectories", help="results/tracking/trajectories.parquet (for `tracking_paths`)")
+    ap.add_argument("--case", default="fig3/snow", help="tracking_paths: <experiment>/<perturbation>")
     ap.add_argument("--out", required=True, help="output stem; .png and .pdf are written")
     args = ap.parse_args(argv)
     import matplotlib
@@ -45,6 +50,17 @@ def main(argv: list[str] | None = None) -> None:
         from slipplan.figures.robustness import robustness_figure
 
         robustness_figure(pd.read_parquet(args.table), args.out)
+    elif args.figure in ("tracking", "tracking_paths"):
+        import pandas as pd
+
+        from slipplan.figures.tracking import paths_figure, tracking_figure
+
+        table = pd.read_parquet(args.table)
+        if args.figure == "tracking":
+            tracking_figure(table, args.out)
+        else:
+            experiment, _, perturbation = args.case.partition("/")
+            paths_figure(table, pd.read_parquet(args.trajectories), experiment, perturbation, args.out)
     elif args.figure == "study":
         import pandas as pd
 

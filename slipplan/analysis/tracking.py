@@ -1,0 +1,164 @@
+"""The mismatch matrix: each plan driven in closed loop by every controller on every true model.
+
+A *cell* is (plan, mismatch, noise seed); every controller of the matrix drives it from the same
+sampled reference.  :func:`cell_rows` returns one row per controller with the terminal errors,
+the tracking errors, the integrals, saturation, the controller's wall time per sample, the
+reachability flags and, beside each, the cell's open-loop terminal error.  The applied torques
+of each closed loop are returned too, so that every run can be replayed open loop.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from slipplan.model.dynamics import output
+from slipplan.planning.reachability import max_acceleration, out_of_reach
+from slipplan.simulation.augmented import INTEGRAL_NAMES
+from slipplan.tracking.controllers import CONTROLLERS
+from slipplan.tracking.loop import closed_loop
+from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.reference import SampledReference
+from slipplan.tracking.truth import Mismatch, true_model
+
+#: The matrix's own status of a cell whose target the true surface cannot reach in time T; there
+#: only the baseline (the plan, open loop) is driven, and the other controllers' figures are NaN.
+UNREACHABLE = "unreachable"
+BASELINE = "open_loop"
+NOT_RUN = dict.fromkeys(
+    (
+        "position_error",
+        "heading_error",
+        "tracking_rms",
+        "tracking_max",
+        *INTEGRAL_NAMES,
+        "saturated_s",
+        "step_wall_median_ms",
+        "step_wall_p95_ms",
+        "step_wall_max_ms",
+    ),
+    np.nan,
+)
+
+
+@dataclass(frozen=True)
+class Matrix:
+    """The axes of the mismatch matrix (config section ``matrix``); each mismatch is applied alone."""
+
+    controllers: tuple[str, ...]
+    surfaces: tuple[str, ...]  # true surfaces besides the plan's own
+    mass_factor: tuple[float, ...]
+    lateral_attenuation: tuple[float, ...]
+    c1_factor: tuple[float, ...]
+    contact_speed_eps: tuple[float, ...]
+    position_noise: float  # sigma of the noisy runs [m]
+    heading_noise: float  # [rad]
+    seeds: tuple[int, ...]  # one noisy run per seed, besides the noise-free one
+
+
+def mismatches(matrix: Matrix, plan_surface: str) -> list[Mismatch]:
+    """The nominal model, then each axis value alone (the plan's own surface is not repeated)."""
+    out = [Mismatch()]
+    out += [Mismatch(surface=s) for s in matrix.surfaces if s != plan_surface]
+    out += [Mismatch(mass_factor=v) for v in matrix.mass_factor]
+    out += [Mismatch(lateral_attenuation=v) for v in matrix.lateral_attenuation]
+    out += [Mismatch(c1_factor=v) for v in matrix.c1_factor]
+    out += [Mismatch(contact_speed_eps=v) for v in matrix.contact_speed_eps]
+    return out
+
+
+def noise_options(matrix: Matrix, base: TrackingOptions) -> list[TrackingOptions]:
+    """The noise-free options, then one noisy copy per seed."""
+    noisy = [
+        replace(base, position_noise=matrix.position_noise, heading_noise=matrix.heading_noise, seed=s)
+        for s in matrix.seeds
+    ]
+    return [replace(base, position_noise=0.0, heading_noise=0.0, seed=0), *noisy]
+
+
+def peak_acceleration(reference: SampledReference) -> float:
+    """The largest planar acceleration [m/s^2] of the sampled reference (mean over each interval)."""
+    dv = np.diff(reference.x[:, 5:7], axis=0) / reference.sample_period
+    return float(np.max(np.hypot(dv[:, 0], dv[:, 1])))
+
+
+def build_controllers(reference: SampledReference, settings: dict) -> dict:
+    """name -> a factory of a controller on ``reference``: a stateless one (and its gains) is built once."""
+    factories = {}
+    for name, chosen in settings.items():
+        module = CONTROLLERS[name]
+        if module.STATELESS:
+            built = module.Controller(reference, chosen)
+            factories[name] = lambda built=built: built
+        else:
+            factories[name] = lambda module=module, chosen=chosen: module.Controller(reference, chosen)
+    return factories
+
+
+def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray) -> dict:
+    """Terminal and tracking errors, integrals, saturation and wall time of one closed loop."""
+    target = reference.problem.target
+    y = output(loop.x[-1], plant_p)
+    reached = loop.t.size - 1
+    pose = loop.x[:, :2] - reference.x[: reached + 1, :2]
+    distance = np.hypot(pose[:, 0], pose[:, 1])
+    wall_ms = loop.compute_s * 1e3 if loop.compute_s.size else np.full(1, np.nan)
+    return {
+        "position_error": float(np.hypot(*(y[:2] - target[:2]))),
+        "heading_error": float(abs(math.remainder(y[2] - target[2], 2 * math.pi))),
+        "tracking_rms": float(np.sqrt(np.mean(distance**2))),
+        "tracking_max": float(np.max(distance)),
+        **loop.integrals,
+        "saturated_s": float(np.count_nonzero(loop.saturated) * reference.sample_period),
+        "step_wall_median_ms": float(np.median(wall_ms)),
+        "step_wall_p95_ms": float(np.percentile(wall_ms, 95)),
+        "step_wall_max_ms": float(np.max(wall_ms)),
+    }
+
+
+def cell_rows(reference: SampledReference, mismatch: Mismatch, options: TrackingOptions, factories: dict):
+    """The rows of one cell (one per controller) and the applied torques of each closed loop."""
+    problem = reference.problem
+    plant = true_model(problem.model, mismatch)
+    p = plant.pack()
+    unreachable = out_of_reach(plant, problem.x0, problem.target, problem.basis.horizon)
+    cell = {
+        "perturbation": mismatch.label(),
+        "truth_surface": mismatch.surface or problem.model.surface.name,
+        "mass_factor": mismatch.mass_factor,
+        "c1_factor": mismatch.c1_factor,
+        "lateral_attenuation": plant.lateral_attenuation,
+        "contact_speed_eps": plant.contact_speed_eps,
+        "noisy": options.noisy,
+        "seed": options.seed if options.noisy else -1,
+        "reachable": not unreachable,
+        "reference_peak_acceleration": peak_acceleration(reference),
+        "true_max_acceleration": max_acceleration(plant),
+    }
+    cell["reference_carriable"] = cell["reference_peak_acceleration"] <= cell["true_max_acceleration"]
+    rows, torques = [], []
+    for name, factory in factories.items():
+        if unreachable and name != BASELINE:  # no controller can get there: only the plan is driven
+            rows.append(
+                {**cell, "controller": name, "status": UNREACHABLE, **NOT_RUN, "message": unreachable}
+            )
+            torques.append((name, None))
+            continue
+        loop = closed_loop(reference, factory(), plant, options)
+        status = UNREACHABLE if unreachable and loop.status.name == "completed" else loop.status.name
+        rows.append(
+            {
+                **cell,
+                "controller": name,
+                "status": status,
+                **loop_metrics(reference, loop, p),
+                "message": unreachable or loop.message,
+            }
+        )
+        torques.append((name, loop))
+    open_loop = next((r["position_error"] for r in rows if r["controller"] == BASELINE), np.nan)
+    for row in rows:
+        row["open_loop_position_error"] = open_loop
+    return rows, torques

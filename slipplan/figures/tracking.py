@@ -1,0 +1,105 @@
+"""The closed-loop tracking figures: the mismatch matrix and the paths of one telling case."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from matplotlib.colors import LogNorm
+
+from slipplan.figures.robustness import _heatmap
+from slipplan.figures.style import caption, new_figure, save
+
+CONTROLLER_STYLE = {
+    "open_loop": dict(color="0.45", linestyle="--"),
+    "tvlqr": dict(color="tab:blue"),
+    "nmpc": dict(color="tab:red"),
+    "adaptive_nmpc": dict(color="tab:purple"),
+    "backstepping": dict(color="tab:green"),
+}
+
+
+def matrix_grids(table: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """controller -> plan x perturbation grid of the noise-free terminal position error [m]."""
+    clean = table[~table["noisy"]].assign(plan=table["plan_experiment"] + " (" + table["plan_surface"] + ")")
+    plans = list(dict.fromkeys(clean.sort_values("plan_run_id")["plan"]))
+    perturbations = list(dict.fromkeys(clean["perturbation"]))
+    grids = {}
+    for name in dict.fromkeys(clean["controller"]):
+        sub = clean[clean["controller"] == name]
+        grids[name] = sub.pivot_table(index="plan", columns="perturbation", values="position_error").reindex(
+            index=plans, columns=perturbations
+        )
+    return grids
+
+
+def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
+    """One panel per controller: plan x mismatch, the noise-free terminal position error (log colour)."""
+    grids = matrix_grids(table)
+    fig, ax = new_figure(len(grids), 1, width=12, height=4.2 * len(grids))
+    fig.subplots_adjust(left=0.16, right=0.9, top=0.97, bottom=0.07, hspace=0.55)
+    values = np.concatenate([g.to_numpy(dtype=float).ravel() for g in grids.values()])
+    positive = values[np.isfinite(values) & (values > 0)]
+    norm = LogNorm(vmin=max(positive.min(), 1e-6), vmax=positive.max())
+    image = None
+    unreachable = table[(~table["noisy"]) & (table["status"] == "unreachable")]
+    for axis, (name, grid) in zip(ax, grids.items(), strict=True):
+        image = _heatmap(axis, grid, norm, f"{name}: terminal position error [m], no noise")
+        marked = unreachable[unreachable["controller"] == name].assign(
+            plan=unreachable["plan_experiment"] + " (" + unreachable["plan_surface"] + ")"
+        )
+        for plan, pert in zip(marked["plan"], marked["perturbation"], strict=True):
+            axis.add_patch(_cross(grid.index.get_loc(plan), grid.columns.get_loc(pert)))
+    fig.colorbar(image, ax=ax, label="terminal position error [m] (log scale)", fraction=0.025)
+    caption(
+        fig,
+        "Each paper plan driven in closed loop (Ts = "
+        f"{table['sample_period'].iloc[0] * 1e3:g} ms) on a true model with one mismatch; "
+        "a red frame: the true surface cannot reach the target in T (friction bound).",
+    )
+    return save(fig, out_stem)
+
+
+def _cross(i: int, j: int):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="tab:red", linewidth=1.2)
+
+
+def paths_figure(
+    table: pd.DataFrame, trajectories: pd.DataFrame, experiment: str, perturbation: str, out_stem
+) -> list[str]:
+    """One cell (noise-free): the paths, the tracking error against t and the applied torques."""
+    cell = table[
+        (table["plan_experiment"] == experiment) & (table["perturbation"] == perturbation) & (~table["noisy"])
+    ]
+    if cell.empty:
+        raise ValueError(f"no noise-free cell {experiment!r} / {perturbation!r} in the tracking table")
+    fig, ax = new_figure(2, 2, width=11, height=8)
+    reference_drawn = False
+    for row in cell.itertuples():
+        run = trajectories[trajectories["run_id"] == row.run_id]
+        style = CONTROLLER_STYLE.get(row.controller, {})
+        if not reference_drawn:
+            ax[0].plot(run["x_ref"], run["y_ref"], color="k", linewidth=2.2, alpha=0.35, label="reference")
+            reference_drawn = True
+        label = f"{row.controller} ({row.position_error:.2g} m)"
+        ax[0].plot(run["x"], run["y"], label=label, **style)
+        error = np.hypot(run["x"] - run["x_ref"], run["y"] - run["y_ref"])
+        ax[1].semilogy(run["t"], np.maximum(error, 1e-9), label=row.controller, **style)
+        ax[2].step(run["t"], run["u1"], where="post", label=row.controller, **style)
+        ax[3].step(run["t"], run["u2"], where="post", label=row.controller, **style)
+    target = cell.iloc[0]
+    ax[0].set(
+        xlabel="x [m]", ylabel="y [m]", title=f"(a) paths: {experiment} on {perturbation}", aspect="equal"
+    )
+    ax[1].set(xlabel="t [s]", ylabel="|(x, y) - (x, y)_ref| [m]", title="(b) tracking error")
+    ax[2].set(xlabel="t [s]", ylabel="u1 [N m]", title="(c) torque of wheel 1 (held)")
+    ax[3].set(xlabel="t [s]", ylabel="u2 [N m]", title="(d) torque of wheel 2 (held)")
+    for axis in ax:
+        axis.legend()
+    caption(
+        fig,
+        f"{experiment}'s plan (made on {target['plan_surface']}) driven on {perturbation} at Ts = "
+        f"{target['sample_period'] * 1e3:g} ms; the legend gives each terminal position error.",
+    )
+    return save(fig, out_stem)
