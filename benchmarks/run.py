@@ -124,7 +124,7 @@ def tracking_figures() -> dict[str, float]:
     """NMPC's p95 wall time per sample (Fig. 3's plan on snow, default Ts and budget), Ts, TV-LQR gains."""
     import numpy as np
 
-    from slipplan.tracking.controllers import nmpc, tvlqr
+    from slipplan.tracking.controllers import adaptive_nmpc, nmpc, tvlqr
     from slipplan.tracking.loop import closed_loop
     from slipplan.tracking.options import TrackingOptions
     from slipplan.tracking.reference import sample_plan
@@ -135,11 +135,15 @@ def tracking_figures() -> dict[str, float]:
     reference = sample_plan(problem, plan(problem, options, n_output=0).lam, tracking.sample_period)
     snow = true_model(problem.model, Mismatch(surface="snow"))
     closed_loop(reference, nmpc.Controller(reference), snow, tracking)  # warm-up
-    steps = np.concatenate(
-        [closed_loop(reference, nmpc.Controller(reference), snow, tracking).compute_s for _ in range(REPEATS)]
-    )
+
+    def p95_ms(module) -> float:
+        runs = [closed_loop(reference, module.Controller(reference, module.Settings()), snow, tracking)
+                for _ in range(REPEATS)]  # fmt: skip
+        return float(np.percentile(np.concatenate([run.compute_s for run in runs]), 95) * 1e3)
+
     return {
-        "nmpc_step_ms_p95": float(np.percentile(steps, 95) * 1e3),
+        "nmpc_step_ms_p95": p95_ms(nmpc),
+        "adaptive_nmpc_step_ms_p95": p95_ms(adaptive_nmpc),
         "tracking_sample_period_ms": tracking.sample_period * 1e3,
         "tvlqr_gains_s": median_time(lambda: tvlqr.Controller(reference)),
     }

@@ -33,6 +33,8 @@ def paper_runs(summary: pd.DataFrame) -> str:
 
 def tracking_headline(t: pd.DataFrame) -> str:
     """docs/tracking.md's table: terminal position error per controller and kind of mismatch."""
+    order = ("open_loop", "tvlqr", "nmpc", "adaptive_nmpc", "backstepping")  # docs/tracking.md's columns
+    controllers = [c for c in order if c in set(t["controller"])]
     clean = t[~t["noisy"]]
     own = clean["truth_surface"] == clean["plan_surface"]
     surface = (~own) & (clean["status"] == "completed")
@@ -43,12 +45,12 @@ def tracking_headline(t: pd.DataFrame) -> str:
         "k_s, c1, eps": own & clean["perturbation"].str.match(r"^(k_s|c1|eps)"),
         "other surface, reachable": surface,
     }
-    lines = ["| mismatch (no noise) | cells | " + " | ".join(dict.fromkeys(t["controller"])) + " |"]
+    lines = ["| mismatch (no noise) | cells | " + " | ".join(controllers) + " |"]
     lines.append("| --- | --- |" + " --- |" * t["controller"].nunique())
     for name, mask in kinds.items():
         sub = clean[mask]
         cols = []
-        for c in dict.fromkeys(t["controller"]):
+        for c in controllers:
             e = sub[sub["controller"] == c]["position_error"]
             cols.append(f"{e.median():.2g} / {e.max():.2g}")
         lines.append(f"| {name} | {int(mask.sum() / t['controller'].nunique())} | " + " | ".join(cols) + " |")
@@ -56,16 +58,19 @@ def tracking_headline(t: pd.DataFrame) -> str:
     cols = [
         f"{noisy[noisy['controller'] == c]['position_error'].median():.2g} / "
         f"{noisy[noisy['controller'] == c]['position_error'].max():.2g}"
-        for c in dict.fromkeys(t["controller"])
+        for c in controllers
     ]
     lines.append(
         f"| none, pose noise | {len(noisy) // t['controller'].nunique()} | " + " | ".join(cols) + " |"
     )
-    within = clean[surface & (clean["controller"] == "nmpc")]["position_error"]
+    counts = {}
+    for c in ("nmpc", "adaptive_nmpc"):
+        within = clean[surface & (clean["controller"] == c)]["position_error"]
+        counts[c] = f"{int((within < 0.02).sum())} of {within.size}"
     zoh = t.drop_duplicates("plan_run_id")["left_hold_error"]
     wall = t[t["controller"] == "nmpc"]["step_wall_p95_ms"]
     return "\n".join(lines) + (
-        f"\nnmpc within 2 cm on {int((within < 0.02).sum())} of {within.size} reachable other-surface cells"
+        f"\nwithin 2 cm on the reachable other-surface cells: {counts}"
         f"\nzero-order hold u(t_k), no feedback: {zoh.min():.3g}-{zoh.max():.3g} m"
         f"\nnmpc p95 wall per sample: median over runs {wall.median():.3g} ms, max {wall.max():.3g} ms"
         f"\nstatus: {t['status'].value_counts().to_dict()}"

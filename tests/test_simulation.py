@@ -164,12 +164,16 @@ def test_integrator_failure_is_a_status_not_an_exception():
 def test_refined_switch_times_match_event_location(surface):
     """Root-finding between LSODA's samples and solve_ivp's event location at every step agree.
 
+    Both at a tight tolerance, so that the location methods are compared and not the integrations:
+    at rtol 1e-8 the last switch of the asphalt case (a slow crossing) is located 2e-6 s off by
+    LSODA's integration error alone, and by how much depends on the machine's LAPACK.
     The BDF backend's counterpart is in test_integrators.py."""
     model, basis, lam, x0 = fig3_setup(surface)
     lam = lam + np.array([0.1, 0.05, 0.0, 0.02, 0.0, -0.1, 0.0, 0.05, 0.0, 0.0])  # a turning plan
-    lsoda = IntegratorOptions(integrator="LSODA")
+    lsoda = IntegratorOptions(integrator="LSODA", rtol=1e-11, atol=1e-13)
     refine = simulate(model, basis, lam, x0, n_output=201, sensitivity=False, options=lsoda)
-    events = simulate(model, basis, lam, x0, n_output=201, sensitivity=False, method="Radau")
+    tight = IntegratorOptions(rtol=1e-11, atol=1e-13)
+    events = simulate(model, basis, lam, x0, n_output=201, sensitivity=False, options=tight, method="Radau")
     assert [(s.wheel, s.mode) for s in refine.switches] == [(s.wheel, s.mode) for s in events.switches]
     np.testing.assert_allclose(
         [s.time for s in refine.switches], [s.time for s in events.switches], atol=1e-6

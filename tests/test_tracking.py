@@ -1,6 +1,7 @@
 """Closed-loop tracking: the sampled map, the reference, the controllers, the loop and its CLI."""
 
 import functools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -328,3 +329,29 @@ def test_scaling_the_packed_friction_and_mass_equals_packing_the_scaled_model():
         np.testing.assert_allclose(
             with_friction_and_mass(model.pack(), 0.7, 1.2, True), scaled.pack(), rtol=1e-14
         )
+
+
+def test_the_matrix_figure_shows_the_tables_noise_free_errors_in_the_matrix_order(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import pandas as pd
+
+    from slipplan.figures.tracking import matrix_grids, tracking_figure
+
+    rows = []
+    for name in ("fig3", "fig4"):
+        for k, perturbation in enumerate(["mass x1.1", "snow", "none", "c1 x0.9", "asphalt_wet"]):
+            for c, controller in enumerate(["tvlqr", "open_loop"]):
+                for noisy in (False, True):
+                    rows.append({"plan_run_id": name, "plan_experiment": name, "plan_surface": "asphalt_dry",
+                                 "perturbation": perturbation, "controller": controller, "noisy": noisy,
+                                 "status": "completed", "sample_period": 0.05,
+                                 "position_error": 10.0 ** -(k + 3 * c) * (7 if noisy else 1)})  # fmt: skip
+    table = pd.DataFrame(rows)
+    grids = matrix_grids(table)
+    assert list(grids) == ["open_loop", "tvlqr"]
+    assert list(grids["tvlqr"].columns) == ["none", "asphalt_wet", "snow", "mass x1.1", "c1 x0.9"]
+    assert grids["tvlqr"].loc["fig4 (asphalt_dry)", "snow"] == 10.0**-1
+    written = tracking_figure(table, tmp_path / "tracking")
+    assert all(Path(path).stat().st_size > 10_000 for path in written)

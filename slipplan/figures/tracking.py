@@ -8,23 +8,36 @@ from matplotlib.colors import LogNorm
 
 from slipplan.figures.robustness import _heatmap
 from slipplan.figures.style import caption, new_figure, save
+from slipplan.model.surfaces import SURFACES
 
-CONTROLLER_STYLE = {
+CONTROLLER_STYLE = {  # also the order of the panels
     "open_loop": dict(color="0.45", linestyle="--"),
     "tvlqr": dict(color="tab:blue"),
     "nmpc": dict(color="tab:red"),
     "adaptive_nmpc": dict(color="tab:purple"),
     "backstepping": dict(color="tab:green"),
 }
+KINDS = ("mass", "k_s", "c1", "eps")  # the parameter mismatches, after the nominal and the surfaces
+
+
+def mismatch_order(label: str) -> tuple:
+    """none, then Table 2's surfaces in its order, then each parameter's values in increasing order."""
+    if label == "none":
+        return (0, 0, 0.0)
+    if label in SURFACES:
+        return (1, list(SURFACES).index(label), 0.0)
+    kind, _, value = label.partition(" ")
+    return (2, KINDS.index(kind) if kind in KINDS else len(KINDS), float(value.lstrip("x")))
 
 
 def matrix_grids(table: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """controller -> plan x perturbation grid of the noise-free terminal position error [m]."""
     clean = table[~table["noisy"]].assign(plan=table["plan_experiment"] + " (" + table["plan_surface"] + ")")
     plans = list(dict.fromkeys(clean.sort_values("plan_run_id")["plan"]))
-    perturbations = list(dict.fromkeys(clean["perturbation"]))
+    perturbations = sorted(dict.fromkeys(clean["perturbation"]), key=mismatch_order)
+    present = set(clean["controller"])
     grids = {}
-    for name in dict.fromkeys(clean["controller"]):
+    for name in [c for c in CONTROLLER_STYLE if c in present] + sorted(present - set(CONTROLLER_STYLE)):
         sub = clean[clean["controller"] == name]
         grids[name] = sub.pivot_table(index="plan", columns="perturbation", values="position_error").reindex(
             index=plans, columns=perturbations
@@ -36,7 +49,7 @@ def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
     """One panel per controller: plan x mismatch, the noise-free terminal position error (log colour)."""
     grids = matrix_grids(table)
     fig, ax = new_figure(len(grids), 1, width=12, height=4.2 * len(grids))
-    fig.subplots_adjust(left=0.16, right=0.9, top=0.97, bottom=0.07, hspace=0.55)
+    fig.subplots_adjust(left=0.2, right=0.9, top=0.97, bottom=0.07, hspace=0.55)
     values = np.concatenate([g.to_numpy(dtype=float).ravel() for g in grids.values()])
     positive = values[np.isfinite(values) & (values > 0)]
     norm = LogNorm(vmin=max(positive.min(), 1e-6), vmax=positive.max())
@@ -76,7 +89,8 @@ def paths_figure(
         raise ValueError(f"no noise-free cell {experiment!r} / {perturbation!r} in the tracking table")
     fig, ax = new_figure(2, 2, width=11, height=8)
     reference_drawn = False
-    for row in cell.itertuples():
+    order = {name: i for i, name in enumerate(CONTROLLER_STYLE)}
+    for row in sorted(cell.itertuples(), key=lambda r: order.get(r.controller, len(order))):
         run = trajectories[trajectories["run_id"] == row.run_id]
         style = CONTROLLER_STYLE.get(row.controller, {})
         if not reference_drawn:
