@@ -109,7 +109,6 @@ LIMITS: dict[str, Interval] = {
     "controller.damping": Interval(0.0, 1e3),  # nmpc: relative damping of the pseudo-inverses
     "controller.tracking_weight": Interval(0.0, 1.0),  # nmpc: the tracking task's share of its step
     "controller.trust_radius": Interval(1e-3, 1e3),  # nmpc: |dlambda| <= trust_radius max(|lambda|, 1)
-    "controller.step_fraction": Interval(0.0, 1.0, lo_open=True),  # nmpc: ECSA's gamma0 per step
     "controller.adapt_gain": Interval(0.0, 1.0, lo_open=True),  # nmpc: the friction estimator's step share
     "controller.max_steps": Interval(1, 1e7, integer=True),  # nmpc: steps of each of its simulations
     "controller.tail_samples": Interval(0, 1e5, integer=True),  # nmpc: the held-torque tail

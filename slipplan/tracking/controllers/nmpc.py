@@ -54,7 +54,6 @@ class Settings:
     tracking_weight: float = 0.0  # 0: the terminal task only (the default: docs/tracking.md)
     trust_radius: float = 1.0
     tail_samples: int = 4  # the last samples re-plan the held torques themselves (0: never)
-    step_fraction: float = 1.0  # the share of each Gauss-Newton step taken (ECSA's gamma0)
     max_steps: int = 5000  # integrator steps of each of the controller's simulations: its work bound
     adapt: bool = False  # estimate the friction scale and the mass of the prediction model online
     adapt_gain: float = 0.5  # the share of each estimator step taken
@@ -67,7 +66,7 @@ class Settings:
             "tracking_weight",
             "trust_radius",
             "tail_samples",
-            "step_fraction",
+            "max_steps",
             "adapt_gain",
         ):
             check(f"controller.{key}", getattr(self, key))
@@ -191,7 +190,7 @@ class Controller:
             e1, j1 = y[-1] - problem.target, cj[-1]
             e2 = (y[1:-1] - self.y_ref[j + 1 : -1]).ravel()
             j2 = cj[1:-1].reshape(-1, self.basis.n_params)
-            step = self.settings.step_fraction * task_priority_step(e1, j1, e2, j2, self.settings)
+            step = task_priority_step(e1, j1, e2, j2, self.settings)
             self.lam = self.lam + self._trusted(step, self.lam)
 
     def _trusted(self, step: np.ndarray, current: np.ndarray) -> np.ndarray:
@@ -218,7 +217,7 @@ class Controller:
                 b.append(step.B)
             g = endpoint_jacobian(np.array(a), np.array(b), self.c)[:, 2 * (k - j) :]
             e1 = self.c @ x - problem.target
-            step = self.settings.step_fraction * (damped_pinv(g, self.settings.damping) @ e1)
+            step = damped_pinv(g, self.settings.damping) @ e1
             self.held = self.held - self._trusted(step, self.held.ravel()).reshape(-1, 2)
 
     def control(self, k: int, j: int, x_measured: np.ndarray) -> np.ndarray:
