@@ -28,7 +28,7 @@ from slipplan.simulation.augmented import INTEGRAL_NAMES, N_INTEGRALS, augmented
 from slipplan.simulation.integrators import METHODS as BACKENDS
 from slipplan.simulation.integrators.base import Attempt, SimulationStatus, System
 from slipplan.simulation.options import IntegratorOptions
-from slipplan.simulation.simulate import _atol_vector
+from slipplan.simulation.simulate import checked_state, make_system, with_fallback
 from slipplan.validation import InvalidValue
 
 N_INPUTS = 2
@@ -65,30 +65,14 @@ class Prediction:
         return self.status is SimulationStatus.success
 
 
-def _checked_state(x0) -> np.ndarray:
-    x0 = np.asarray(x0, dtype=float)
-    if x0.shape != (N_STATE,) or not np.all(np.isfinite(x0)):
-        raise InvalidValue(f"x0: must be 10 finite numbers, got {x0.tolist()}")
-    return x0
+def _plain(method: str, system: System, t_grid: np.ndarray) -> Attempt:
+    """One backend over ``t_grid``; switches are not located: a sampled loop needs the samples only."""
+    return BACKENDS[method].integrate(system, system.z0, t_grid)
 
 
 def _run(system: System, t_grid: np.ndarray, options: IntegratorOptions) -> Attempt:
-    """The primary backend over ``t_grid``, and the fallback if it fails (as :func:`simulate`).
-
-    Switches are not located: a sampled loop needs the state at the sample times only."""
-    attempt = BACKENDS[options.integrator].integrate(system, system.z0, t_grid)
-    fallback = options.fallback
-    if attempt.status is not SimulationStatus.success and fallback and fallback != options.integrator:
-        first = attempt.message
-        attempt = BACKENDS[fallback].integrate(system, system.z0, t_grid)
-        attempt.message = f"{first}; fell back to {attempt.message}"
-    return attempt
-
-
-def _deadline(options: IntegratorOptions) -> float:
-    import time
-
-    return math.inf if options.max_simulation_s is None else time.perf_counter() + options.max_simulation_s
+    """The primary backend over ``t_grid``, and the fallback if it fails (as :func:`simulate`)."""
+    return with_fallback(_plain, options.integrator, options.fallback, system, t_grid)[0]
 
 
 def held_step(
@@ -108,7 +92,7 @@ def held_step(
     u = np.asarray(u, dtype=float)
     if u.shape != (N_INPUTS,) or not np.all(np.isfinite(u)):
         raise InvalidValue(f"u: must be 2 finite torques, got {u.tolist()}")
-    x0 = _checked_state(x0)
+    x0 = checked_state(x0)
     n_sens = N_INPUTS + N_STATE if linearise else 0
     z0 = np.zeros(augmented_size(n_sens))
     z0[:N_STATE] = x0
@@ -116,18 +100,7 @@ def held_step(
         z0[N_STATE * (1 + N_INPUTS + i) + i] = 1.0
     p = model.pack() if p is None else p
     # a constant basis (order 0): lambda = u, and its two sensitivity columns are d x / d u
-    system = System(
-        p,
-        u,
-        0,
-        2.0 * math.pi / duration,
-        n_sens,
-        z0,
-        options.rtol,
-        _atol_vector(n_sens, options),
-        options.max_steps,
-        _deadline(options),
-    )
+    system = make_system(p, u, 0, 2.0 * math.pi / duration, n_sens, z0, options)
     attempt = _run(system, np.array([0.0, duration]), options)
     ok = attempt.status is SimulationStatus.success
     z = attempt.z[-1]
@@ -157,7 +130,7 @@ def predict(
 ) -> Prediction:
     """x(t_j) and J(t_j) = dx(t_j)/dlambda for t_j in ``times`` from x(times[0]) = x0 under u = Ps lambda."""
     lam = basis.check(lam)
-    x0 = _checked_state(x0)
+    x0 = checked_state(x0)
     times = np.asarray(times, dtype=float)
     if times.ndim != 1 or times.size < 2 or np.any(np.diff(times) <= 0):
         raise InvalidValue(f"times: must be at least two increasing times, got {times.tolist()}")
@@ -165,18 +138,7 @@ def predict(
     z0 = np.zeros(augmented_size(n_sens))
     z0[:N_STATE] = x0
     p = model.pack() if p is None else p
-    system = System(
-        p,
-        lam,
-        basis.order,
-        basis.omega,
-        n_sens,
-        z0,
-        options.rtol,
-        _atol_vector(n_sens, options),
-        options.max_steps,
-        _deadline(options),
-    )
+    system = make_system(p, lam, basis.order, basis.omega, n_sens, z0, options)
     attempt = _run(system, times, options)
     ok = attempt.status is SimulationStatus.success
     q = N_STATE + N_STATE * n_sens

@@ -75,6 +75,36 @@ def _atol_vector(n_sens: int, opts: IntegratorOptions) -> np.ndarray:
     return atol
 
 
+def checked_state(x0) -> np.ndarray:
+    """``x0`` as 10 finite floats, or :class:`InvalidValue`."""
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (N_STATE,) or not np.all(np.isfinite(x0)):
+        raise InvalidValue(f"x0: must be 10 finite numbers, got {x0.tolist()}")
+    return x0
+
+
+def make_system(p, lam, order, omega, n_sens, z0, options: IntegratorOptions, deadline=None) -> System:
+    """The augmented system with the options' tolerances and budgets; the time budget starts now and
+    ends at the earlier of ``options.max_simulation_s`` and ``deadline`` (a time.perf_counter() value)."""
+    limit = math.inf if options.max_simulation_s is None else time.perf_counter() + options.max_simulation_s
+    limit = limit if deadline is None else min(limit, deadline)
+    return System(p, lam, order, omega, n_sens, z0, options.rtol, _atol_vector(n_sens, options),
+                  options.max_steps, limit)  # fmt: skip
+
+
+def with_fallback(integrate, method: str, fallback: str | None, system: System, t_grid: np.ndarray):
+    """``integrate(method, system, t_grid)``, and with ``fallback`` if that fails.
+
+    Returns the attempt, the method that produced it and the primary's failure message (or None)."""
+    attempt = integrate(method, system, t_grid)
+    if attempt.status is SimulationStatus.success or not fallback or fallback == method:
+        return attempt, method, None
+    first = attempt.message
+    attempt = integrate(fallback, system, t_grid)
+    attempt.message = f"{first}; fell back to {attempt.message}"
+    return attempt, fallback, first
+
+
 def simulate(
     model: SlipModel,
     basis: FourierBasis,
@@ -101,9 +131,7 @@ def simulate(
         A time.perf_counter() value; the budget is the earlier of it and ``options.max_simulation_s``.
     """
     lam = basis.check(lam)
-    x0 = np.asarray(x0, dtype=float)
-    if x0.shape != (N_STATE,) or not np.all(np.isfinite(x0)):
-        raise InvalidValue(f"x0: must be 10 finite numbers, got {x0.tolist()}")
+    x0 = checked_state(x0)
     method = options.integrator if method is None else method
     if method not in METHODS:
         raise InvalidValue(f"method: must be one of {METHODS}, got {method!r}")
@@ -111,20 +139,10 @@ def simulate(
     z0 = np.zeros(augmented_size(n_sens))
     z0[:N_STATE] = x0
     start = time.perf_counter()
-    limit = math.inf if options.max_simulation_s is None else start + options.max_simulation_s
-    system = System(
-        model.pack(), lam, basis.order, basis.omega, n_sens, z0, options.rtol, _atol_vector(n_sens, options),
-        options.max_steps, limit if deadline is None else min(limit, deadline),
-    )  # fmt: skip
+    system = make_system(model.pack(), lam, basis.order, basis.omega, n_sens, z0, options, deadline)
     dense = n_output > 0
     t_grid = _output_grid(basis.horizon, n_output) if dense else np.array([0.0, basis.horizon])
-    attempt = _integrate(method, system, t_grid)
-    used, fallback_from = method, None
-    fallback = options.fallback
-    if attempt.status is not SimulationStatus.success and fallback and fallback != method:
-        fallback_from, used = attempt.message, fallback
-        attempt = _integrate(fallback, system, t_grid)
-        attempt.message = f"{fallback_from}; fell back to {attempt.message}"
+    attempt, used, fallback_from = with_fallback(_integrate, method, options.fallback, system, t_grid)
     return _result(basis, lam, system, attempt, n_sens, used, fallback_from, time.perf_counter() - start)
 
 

@@ -98,6 +98,15 @@ def _plain(problem: PlanningProblem, u: np.ndarray, ts: float, options: Integrat
     return x
 
 
+def held_error(problem: PlanningProblem, lam: np.ndarray, sample_period: float, hold: str,
+               options: IntegratorOptions = IntegratorOptions()) -> float:  # fmt: skip
+    """|y(T) - y_d| of the nominal model under the "left" or "mean" held torques (no linearisation):
+    what the zero-order hold alone does to the plan."""
+    t = np.arange(sample_count(problem.basis.horizon, sample_period) + 1) * sample_period
+    x = _plain(problem, held_torques(problem, problem.basis.check(lam), t, hold), sample_period, options)
+    return float(np.linalg.norm(output(x[-1], problem.model.pack()) - problem.target))
+
+
 def endpoint_jacobian(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """G = d y(T) / d (u_0, ..., u_N-1) = [C Phi(N, k+1) B_k]_k, shape (3, 2N)."""
     n = a.shape[0]
