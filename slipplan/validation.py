@@ -119,6 +119,13 @@ LIMITS: dict[str, Interval] = {
 }
 LIMITS["objective.decay1"] = LIMITS["planner.decay[1]"]  # the objective's own gamma1 (planner.decay[1] null)
 LIMITS["basis.lambda0_head"] = LIMITS["basis.lambda0_tail"] = LIMITS["basis.lambda0"]
+# a closed loop's true model: the same ranges as the model's own
+LIMITS.update(
+    {
+        f"truth.{k}": LIMITS[f"model.{k}"]
+        for k in ("lateral_attenuation", "wheel_load_split", "contact_speed_eps")
+    }
+)
 
 
 def check(key: str, value):

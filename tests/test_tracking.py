@@ -263,6 +263,8 @@ def test_nmpc_settings_are_checked_by_their_dotted_key():
         (["controller.iteratons=2"], "controller.iteratons: no such setting; did you mean 'iterations'?"),
         (["controller=lqr"], "controller=lqr: controller has no option 'lqr'; did you mean 'tvlqr'?"),
         (["truth.surface=mud"], "truth.surface: must be one of"),
+        (["truth.lateral_attenuation=2"], "truth.lateral_attenuation: must be a finite number in (0, 1]"),
+        (["truth.mass_factor=nan"], "truth.mass_factor: must be a finite number"),
         (["controller=tvlqr", "controller.r=0"], "controller.r: must be"),
         (["matrix.seeds=[1,-2]"], "tracking.seed: must be"),
         ([], "plan: give a stored run directory"),
@@ -275,6 +277,19 @@ def test_a_bad_tracking_key_exits_2_naming_it(overrides, message, capsys):
     assert exit_.value.code == 2
     err = capsys.readouterr().err
     assert err.startswith("slipplan-track: invalid config: ") and message in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--matrix", "x"], "--matrix needs --out"),
+        (["--matrix", "--chunks", "0", "--out", "o"], "--chunk must be"),
+    ],
+)
+def test_a_bad_matrix_command_line_exits_2_saying_why(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        track_main(argv)
+    assert exit_.value.code == 2 and message in capsys.readouterr().err
 
 
 def test_the_sample_period_must_divide_the_horizon():

@@ -178,7 +178,7 @@ def _plan_columns(summary) -> dict:
 def track_plan(run_dir: Path, matrix, options: TrackingOptions, settings: dict, cells=None):
     """The rows and trajectories of every cell of the matrix on one stored plan."""
     from slipplan.analysis.tracking import build_controllers, cell_rows, mismatches, noise_options
-    from slipplan.tracking.reference import sample_plan
+    from slipplan.tracking.reference import held_error, sample_plan
 
     spec, lam, summary = load_plan(run_dir)
     reference = sample_plan(
@@ -190,13 +190,13 @@ def track_plan(run_dir: Path, matrix, options: TrackingOptions, settings: dict, 
         options=spec.options.simulation,
     )
     factories = build_controllers(reference, settings)
-    left = sample_plan(spec.problem, lam, options.sample_period, "left", options=spec.options.simulation)
+    left_error = held_error(spec.problem, lam, options.sample_period, "left", spec.options.simulation)
     plan_cols = {
         **_plan_columns(summary),
         "sample_period": options.sample_period,
         "hold": options.hold,
         "reference_error": reference.terminal_error,
-        "left_hold_error": left.terminal_error,
+        "left_hold_error": left_error,
     }
     rows, frames = [], []
     grid = cells or [
@@ -297,7 +297,7 @@ def track_keys(section: str, overrides: list[str]) -> list[str]:
     """The settings of a section of the track config (``controller``: of the chosen controller)."""
     if section == "controller":
         chosen = [o.split("=", 1)[1] for o in overrides if o.startswith("controller=")]
-        name = chosen[-1] if chosen and chosen[-1] in CONTROLLERS else "nmpc"
+        name = chosen[-1] if chosen and chosen[-1] in CONTROLLERS else compose_track([]).controller.name
         return [f.name for f in fields(controller_settings(name))]
     return {
         "tracking": [f.name for f in fields(TrackingOptions)],
@@ -331,6 +331,10 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stdout)
     if args.matrix:
+        if args.out is None:
+            ap.error("--matrix needs --out, the chunk's directory")
+        if not 0 <= args.chunk < args.chunks:
+            ap.error(f"--chunk must be in [0, --chunks), got --chunk {args.chunk} --chunks {args.chunks}")
         return _matrix(args)
     if args.cfg:
         print(OmegaConf.to_yaml(compose_track(args.overrides)))
@@ -376,7 +380,6 @@ def _matrix(args) -> None:
     from slipplan.app.store import provenance
 
     spec = _spec_or_exit(args.set)
-    require(args.out is not None, "--out", "the chunk's directory is needed with --matrix")
     matrix = matrix_of(spec.resolved)
     plans = sorted(args.overrides, key=lambda d: Path(d).name)
     mine = plans[args.chunk :: args.chunks]

@@ -37,7 +37,7 @@ class Mismatch:
         check("truth.c1_factor", self.c1_factor)
         for key in ("lateral_attenuation", "wheel_load_split", "contact_speed_eps"):
             if getattr(self, key) is not None:
-                check(f"model.{key}", getattr(self, key))
+                check(f"truth.{key}", getattr(self, key))
 
     @property
     def is_nominal(self) -> bool:
