@@ -6,7 +6,7 @@ Prints ``augmented_simulation_nojit_ms: <median of 3>``, the cost numba saves.
 import statistics
 import time
 
-from slipplan.app.workflow import experiment_spec
+from slipplan.app.compose import experiment_spec
 from slipplan.model.params import SlipModel
 from slipplan.simulation.simulate import simulate
 

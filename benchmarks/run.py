@@ -16,8 +16,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from slipplan.app.compose import compose_run, experiment_spec
 from slipplan.app.config import to_run_spec
-from slipplan.app.workflow import compose_run, experiment_spec, sweep_experiments
+from slipplan.app.workflow import sweep_experiments
 from slipplan.planning import plan
 from slipplan.simulation.simulate import IntegratorOptions, simulate
 
@@ -80,9 +81,10 @@ def study_overhead(chunks: int = 24) -> dict[str, float]:
     temporary directory; validation is the median of a run's spec_of from the index's config, as a job
     reads it.
     """
+    from slipplan.app.compose import compose_runs
     from slipplan.app.config import run_config, spec_of
     from slipplan.app.store import provenance, write_chunk
-    from slipplan.app.workflow import compose_runs, sweep_overrides
+    from slipplan.app.workflow import sweep_overrides
 
     runs = sweep_overrides("study")
     start = time.perf_counter()

@@ -3,7 +3,8 @@ import functools
 import numpy as np
 import pytest
 
-from slipplan.app.workflow import experiment_spec, sweep_experiments
+from slipplan.app.compose import experiment_spec
+from slipplan.app.workflow import sweep_experiments
 from slipplan.model.dynamics import output, output_matrix
 from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES

@@ -22,6 +22,11 @@ LAYERS = {
 NUMERICAL_CORE = ("model", "simulation", "planning", "tracking")
 FORBIDDEN_IN_CORE = ("hydra", "omegaconf", "pandas", "matplotlib", "pyarrow")
 MODULES = sorted(p for p in PACKAGE.rglob("*.py") if p.parent != PACKAGE or p.name != "__init__.py")
+ROOT = PACKAGE.parent
+#: Small units: the longest module and function there may be, in slipplan/, scripts/ and benchmarks/.
+MAX_MODULE_LINES, MAX_FUNCTION_LINES = 300, 60
+#: The compiled kernels kept whole; each says why in its docstring.
+WHOLE_KERNELS = ("slipplan/model/slip.py::wheel_force", "slipplan/simulation/integrators/bdf.py::_integrate")
 
 
 def layer_of(module: str) -> str:
@@ -83,3 +88,28 @@ def test_the_public_api_is_importable_from_the_package_and_importing_it_compiles
         "from slipplan.planning.planner import plan as p; assert plan is p and 'ice' in SURFACES"
     )
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def long_units(path: Path) -> list[str]:
+    """The module (if over MAX_MODULE_LINES) and the functions (over MAX_FUNCTION_LINES) of ``path``."""
+    source = path.read_text()
+    name = path.relative_to(ROOT).as_posix()
+    n_lines = len(source.splitlines())
+    found = [f"{name}: {n_lines} lines"] if n_lines > MAX_MODULE_LINES else []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            length = node.end_lineno - node.lineno + 1
+            if length > MAX_FUNCTION_LINES and f"{name}::{node.name}" not in WHOLE_KERNELS:
+                found.append(f"{name}::{node.name}: {length} lines")
+    return found
+
+
+def test_no_module_is_longer_than_300_lines_and_no_function_longer_than_60():
+    paths = sorted(
+        p for folder in ("slipplan", "scripts", "benchmarks") for p in (ROOT / folder).rglob("*.py")
+    )
+    assert [unit for path in paths for unit in long_units(path)] == []
+    for kernel in WHOLE_KERNELS:  # the exceptions still name functions there are
+        path, name = kernel.split("::")
+        tree = ast.parse((ROOT / path).read_text())
+        assert any(isinstance(n, ast.FunctionDef) and n.name == name for n in ast.walk(tree)), kernel

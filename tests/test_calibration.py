@@ -8,9 +8,10 @@ import pytest
 
 from slipplan.analysis.calibration import SETTING, calibration_table, choose_setting, scores
 from slipplan.analysis.paper import TABLE3
+from slipplan.app.compose import compose_run
 from slipplan.app.config import to_run_spec
 from slipplan.app.store import write_run
-from slipplan.app.workflow import compose_run, override_value, sweep_overrides, validate_jobs
+from slipplan.app.workflow import override_value, sweep_overrides, validate_jobs
 from slipplan.model.dynamics import slip_forces_and_jacobian
 from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES

@@ -5,8 +5,9 @@ import pytest
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
+from slipplan.app.compose import CONF_DIR, compose_run
 from slipplan.app.config import ConfigError, run_id, to_run_spec
-from slipplan.app.workflow import CONF_DIR, compose_run, sweep_overrides
+from slipplan.app.workflow import sweep_overrides
 from tests.conftest import PAPER_EXPERIMENTS
 
 EXPERIMENTS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
@@ -137,8 +138,8 @@ def test_an_objective_brings_its_papers_decay_rate_unless_one_is_given(objective
 @pytest.mark.parametrize("sweep", ["study", "paper", "optimum"])
 def test_composing_a_sweep_once_gives_every_run_the_config_of_its_own_compose(sweep):
     """compose_runs (one compose per group option) against compose_run (Hydra, run by run), on every run."""
+    from slipplan.app.compose import compose_runs
     from slipplan.app.config import run_config
-    from slipplan.app.workflow import compose_runs
 
     runs = sweep_overrides(sweep)
     for overrides, cfg in zip(runs, compose_runs(runs), strict=True):
@@ -148,8 +149,9 @@ def test_composing_a_sweep_once_gives_every_run_the_config_of_its_own_compose(sw
 def test_hydra_overrides_of_a_multirun_are_composed_not_taken_for_settings():
     """`slipplan -m hydra/launcher=slurm hydra.sweep.dir=...` (the SLURM path) validates like any multirun;
     here with Hydra's own `hydra/job_logging` group, which needs no launcher plugin installed."""
+    from slipplan.app.compose import compose_runs
     from slipplan.app.config import run_config
-    from slipplan.app.workflow import compose_runs, validate_jobs
+    from slipplan.app.workflow import validate_jobs
 
     overrides = [
         "hydra/job_logging=disabled",

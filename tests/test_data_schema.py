@@ -8,9 +8,10 @@ import pytest
 
 from slipplan.analysis.paper import TABLE3
 from slipplan.analysis.table3 import comparison
+from slipplan.analysis.tracking import track_plan
 from slipplan.app.aggregate import robustness_table
 from slipplan.app.store import provenance, write_chunk, write_run
-from slipplan.app.track import track_plan, write_tracking
+from slipplan.app.tracking_store import load_plan, write_tracking
 from slipplan.planning import plan
 from slipplan.tracking.controllers.open_loop import Settings as OpenLoopSettings
 from slipplan.tracking.options import TrackingOptions
@@ -46,7 +47,7 @@ def written(tmp_path_factory):
     tables["table3.parquet"] = table3_of(tables["summary.parquet"].iloc[0])
     cells = [(Mismatch(mass_factor=1.1), TrackingOptions())]
     rows, frames = track_plan(
-        run_dir, None, TrackingOptions(), {"open_loop": OpenLoopSettings()}, cells=cells
+        *load_plan(run_dir), None, TrackingOptions(), {"open_loop": OpenLoopSettings()}, cells=cells
     )
     write_tracking(rows, frames, root / "tracking", provenance({}))
     tables["tracking.parquet"] = pd.read_parquet(root / "tracking" / "tracking.parquet")

@@ -17,9 +17,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from slipplan.app.compose import compose_run
 from slipplan.app.config import ConfigError, to_run_spec
 from slipplan.app.store import stored_run_is_complete, summary_frame, write_run
-from slipplan.app.workflow import compose_run, validate_jobs
+from slipplan.app.workflow import validate_jobs
 from slipplan.planning import PlannerOptions, PlanningProblem, Status, plan
 from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, simulate
 from slipplan.validation import LIMITS, InvalidValue

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
+from slipplan.app.compose import compose_run
 from slipplan.app.config import ConfigError, to_run_spec
-from slipplan.app.workflow import compose_run, validate_jobs
+from slipplan.app.workflow import validate_jobs
 from slipplan.planning import Status, plan
 from slipplan.simulation.simulate import IntegratorOptions, simulate
 from tests.conftest import endpoint_map

@@ -8,8 +8,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from slipplan.app.compose import compose_run
 from slipplan.app.config import to_run_spec
-from slipplan.app.workflow import compose_run
 from slipplan.model.dynamics import output
 from slipplan.planning import PlannerOptions, Status, plan
 from slipplan.planning.methods import METHODS

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
+from slipplan.app.compose import compose_run
 from slipplan.app.config import ConfigError, to_run_spec
-from slipplan.app.workflow import compose_run, validate_jobs
+from slipplan.app.workflow import validate_jobs
 from slipplan.planning import PlannerOptions, Status, plan
 from slipplan.planning.reachability import max_acceleration, reach_in_time
 from tests.conftest import PAPER_EXPERIMENTS, paper_problem

@@ -8,9 +8,9 @@ import pytest
 
 from slipplan.analysis.robustness import PERTURBATIONS, execute, perturbed_model
 from slipplan.app.aggregate import robustness_table
+from slipplan.app.compose import compose_run
 from slipplan.app.config import to_run_spec
 from slipplan.app.store import write_run
-from slipplan.app.workflow import compose_run
 from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES
 from slipplan.planning import plan

@@ -2,8 +2,8 @@ import math
 
 import pytest
 
+from slipplan.app.compose import compose_run
 from slipplan.app.config import to_run_spec
-from slipplan.app.workflow import compose_run
 from slipplan.model.params import SlipModel
 from slipplan.model.robot import PIONEER_2DX
 from slipplan.model.surfaces import SURFACES

@@ -2,8 +2,8 @@
 
 import pytest
 
+from slipplan.app.compose import compose_run
 from slipplan.app.config import to_run_spec
-from slipplan.app.workflow import compose_run
 from slipplan.planning import plan
 from slipplan.simulation.augmented import INTEGRAL_NAMES as INTEGRALS
 from tests.conftest import PAPER_EXPERIMENTS

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from slipplan.analysis.tracking import Matrix, cell_rows, mismatches
+from slipplan.analysis.mismatch_matrix import Matrix, mismatches
+from slipplan.analysis.tracking import cell_rows
 from slipplan.app.track import main as track_main
 from slipplan.model.basis import FourierBasis
 from slipplan.model.dynamics import output

@@ -5,23 +5,29 @@ sampled reference.  :func:`cell_rows` returns one row per controller with the te
 the tracking errors, the integrals, saturation, the controller's wall time per sample, the
 reachability flags and, beside each, the cell's open-loop terminal error.  The applied torques
 of each closed loop are returned too, so that every run can be replayed open loop.
+:func:`track_plan` drives every cell of the matrix (:mod:`slipplan.analysis.mismatch_matrix`)
+on one stored plan, and :func:`trajectory_frame` gives each closed loop's samples as a table.
 """
 
 from __future__ import annotations
 
+import logging
 import math
-from dataclasses import dataclass, replace
 
 import numpy as np
+import pandas as pd
 
+from slipplan.analysis.mismatch_matrix import mismatches, noise_options
 from slipplan.model.dynamics import output
 from slipplan.planning.reachability import max_acceleration, out_of_reach
 from slipplan.simulation.augmented import INTEGRAL_NAMES
 from slipplan.tracking.controllers import CONTROLLERS
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
-from slipplan.tracking.reference import SampledReference
+from slipplan.tracking.reference import SampledReference, held_error, sample_plan
 from slipplan.tracking.truth import Mismatch, true_model
+
+log = logging.getLogger("slipplan.tracking")
 
 #: The matrix's own status of a cell whose target the true surface cannot reach in time T; there
 #: only the baseline (the plan, open loop) is driven, and the other controllers' figures are NaN.
@@ -41,41 +47,6 @@ NOT_RUN = dict.fromkeys(
     ),
     np.nan,
 )
-
-
-@dataclass(frozen=True)
-class Matrix:
-    """The axes of the mismatch matrix (config section ``matrix``); each mismatch is applied alone."""
-
-    controllers: tuple[str, ...]
-    surfaces: tuple[str, ...]  # true surfaces besides the plan's own
-    mass_factor: tuple[float, ...]
-    lateral_attenuation: tuple[float, ...]
-    c1_factor: tuple[float, ...]
-    contact_speed_eps: tuple[float, ...]
-    position_noise: float  # sigma of the noisy runs [m]
-    heading_noise: float  # [rad]
-    seeds: tuple[int, ...]  # one noisy run per seed, besides the noise-free one
-
-
-def mismatches(matrix: Matrix, plan_surface: str) -> list[Mismatch]:
-    """The nominal model, then each axis value alone (the plan's own surface is not repeated)."""
-    out = [Mismatch()]
-    out += [Mismatch(surface=s) for s in matrix.surfaces if s != plan_surface]
-    out += [Mismatch(mass_factor=v) for v in matrix.mass_factor]
-    out += [Mismatch(lateral_attenuation=v) for v in matrix.lateral_attenuation]
-    out += [Mismatch(c1_factor=v) for v in matrix.c1_factor]
-    out += [Mismatch(contact_speed_eps=v) for v in matrix.contact_speed_eps]
-    return out
-
-
-def noise_options(matrix: Matrix, base: TrackingOptions) -> list[TrackingOptions]:
-    """The noise-free options, then one noisy copy per seed."""
-    noisy = [
-        replace(base, position_noise=matrix.position_noise, heading_noise=matrix.heading_noise, seed=s)
-        for s in matrix.seeds
-    ]
-    return [replace(base, position_noise=0.0, heading_noise=0.0, seed=0), *noisy]
 
 
 def peak_acceleration(reference: SampledReference) -> float:
@@ -162,3 +133,81 @@ def cell_rows(reference: SampledReference, mismatch: Mismatch, options: Tracking
     for row in rows:
         row["open_loop_position_error"] = open_loop
     return rows, torques
+
+
+def track_plan(spec, lam: np.ndarray, summary, matrix, options: TrackingOptions, settings: dict, cells=None):
+    """The rows and trajectories of every cell of ``matrix`` on one stored plan.
+
+    ``spec``, ``lam`` and ``summary`` are the stored run's spec, plan and summary row; ``cells``
+    (a list of (mismatch, options)), if given, replaces the matrix's cells.
+    """
+    reference = sample_plan(
+        spec.problem,
+        lam,
+        options.sample_period,
+        options.hold,
+        tol=spec.options.tol,
+        options=spec.options.simulation,
+    )
+    factories = build_controllers(reference, settings)
+    left_error = held_error(spec.problem, lam, options.sample_period, "left", spec.options.simulation)
+    plan_cols = {
+        **_plan_columns(summary),
+        "sample_period": options.sample_period,
+        "hold": options.hold,
+        "reference_error": reference.terminal_error,
+        "left_hold_error": left_error,
+    }
+    rows, frames = [], []
+    grid = cells or [
+        (m, o) for m in mismatches(matrix, summary["surface"]) for o in noise_options(matrix, options)
+    ]
+    for mismatch, opts in grid:
+        cell, loops = cell_rows(reference, mismatch, opts, factories)
+        for row, (name, loop) in zip(cell, loops, strict=True):
+            row.update(plan_cols)
+            row["run_id"] = f"{summary['run_id']}|{row['perturbation']}|{row['seed']}|{name}"
+            rows.append(row)
+            if loop is not None:  # None: a controller not driven on an unreachable cell
+                frames.append(
+                    trajectory_frame(row["run_id"], reference, loop, spec.problem.model.robot.half_axle)
+                )
+        log.info(
+            "%s, %s, seed %d: %s",
+            summary["experiment"],
+            mismatch.label(),
+            opts.seed,
+            ", ".join(f"{r['controller']} {r['position_error']:.2e} m" for r in cell),
+        )
+    return rows, frames
+
+
+def _plan_columns(summary) -> dict:
+    return {
+        "plan_run_id": summary["run_id"],
+        "plan_experiment": summary["experiment"],
+        "plan_surface": summary["surface"],
+        "plan_final_error": float(summary["final_error"]),
+    }
+
+
+def trajectory_frame(run_id: str, reference, loop, half_axle: float) -> pd.DataFrame:
+    """One closed loop at its samples: the true pose, the reference pose and the applied torques."""
+    n = loop.t.size
+    u = np.full((n, 2), np.nan)
+    u[: n - 1] = loop.u
+    return pd.DataFrame(
+        {
+            "run_id": pd.array([run_id] * n, dtype="string"),
+            "k": np.arange(n),
+            "t": loop.t,
+            "x": loop.x[:, 0],
+            "y": loop.x[:, 1],
+            "theta": loop.x[:, 2] / half_axle,
+            "x_ref": reference.x[:n, 0],
+            "y_ref": reference.x[:n, 1],
+            "theta_ref": reference.x[:n, 2] / half_axle,
+            "u1": u[:, 0],
+            "u2": u[:, 1],
+        }
+    )

@@ -20,8 +20,8 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
+from slipplan.app.compose import CONF_DIR
 from slipplan.app.config import ConfigError, RunSpec, register_configs, to_run_spec
-from slipplan.app.workflow import CONF_DIR
 
 log = logging.getLogger("slipplan")
 CONFIG_ERROR_EXIT = 2
@@ -93,7 +93,8 @@ def _preflight(argv: list[str]) -> None:
     """Validate every job of this command line (exit 2 on the first bad one) before Hydra runs any."""
     from hydra._internal.utils import get_args_parser
 
-    from slipplan.app.workflow import release_hydra, validate_jobs
+    from slipplan.app.compose import release_hydra
+    from slipplan.app.workflow import validate_jobs
 
     args, _ = get_args_parser().parse_known_args(argv)
     if any(getattr(args, flag, None) for flag in NO_RUN_FLAGS):

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from slipplan.app.compose import compose_run
 from slipplan.app.config import to_run_spec
-from slipplan.app.workflow import compose_run
 from slipplan.simulation.simulate import simulate
 
 

@@ -1,8 +1,9 @@
 """Parquet results with provenance, written atomically (the run/IO layer).
 
 Per run, ``<root>/<run_id>/``: trajectory.parquet, iterations.parquet,
-summary.parquet (one row) and the resolved config.yaml.  Every Parquet file
-carries ``slipplan`` provenance JSON in its schema metadata.
+summary.parquet (one row) and the resolved config.yaml; per chunk of a sweep, CHUNK_FILES; per
+chunk of the tracking matrix, TRACKING_FILES (written by :mod:`slipplan.app.tracking_store`).
+Every Parquet file carries ``slipplan`` provenance JSON in its schema metadata.
 """
 
 from __future__ import annotations
@@ -245,6 +246,8 @@ def write_run(spec, result: PlanResult, root: Path) -> Path:
 RUN_FILES = ("trajectory.parquet", "iterations.parquet", "config.yaml", "summary.parquet")  # summary last
 #: A chunk of a sweep stored as one table per kind, every row carrying its run_id (summary last).
 CHUNK_FILES = ("trajectory.parquet", "iterations.parquet", "configs.parquet", "summary.parquet")
+#: A chunk of the tracking matrix (tracking_store.py); tracking.parquet last: it vouches for both.
+TRACKING_FILES = ("trajectories.parquet", "tracking.parquet")
 
 
 def write_chunk(runs: list, out: Path, meta: dict) -> Path:

@@ -182,37 +182,12 @@ def minimise_on_target(
     """
     steps: list[OptimizerStep] = []
     stop = {"why": "", "optimal": False, "gtol": np.inf}
-
-    def callback(lam, state) -> bool:
-        residual, _ = constraint(lam)
-        steps.append(
-            OptimizerStep(lam.copy(), float(state.fun), float(np.linalg.norm(residual)), state.optimality)
-        )
-        stop["gtol"] = rel_tol * max(float(np.max(np.abs(state.grad))), 1e-300)
-        stop["optimal"] = (
-            state.optimality <= stop["gtol"] and float(np.max(np.abs(residual))) < constraint_tol
-        )
-        if not stop["optimal"] and time.perf_counter() > deadline:
-            stop["why"] = "time"
-        return stop["optimal"] or bool(stop["why"])
-
-    # the residual's weight in the merit function: the optimality tolerance at lam0 per constraint_tol
-    scale = rel_tol * max(float(np.max(np.abs(objective(lam0)[1]))), 1e-300) / constraint_tol
-    con = NonlinearConstraint(
-        lambda lam: scale * constraint(lam)[0],
-        0.0,
-        0.0,
-        jac=lambda lam: scale * constraint(lam)[1],
-        hess=BFGS(),
-    )
-    lam, nit, res = np.asarray(lam0, dtype=float), 0, None
+    callback = _stop_test(constraint, steps, stop, rel_tol, constraint_tol, deadline)
+    con = _scaled_constraint(objective, constraint, lam0, rel_tol, constraint_tol)
     try:
-        for _ in range(RESTARTS + 1):  # a stall on the trust radius (xtol) restarts the BFGS model
-            res = _trust_constr(objective, con, lam, hessian, callback, max(max_iter - nit, 1))
-            lam, nit = res.x, nit + int(res.nit)
-            stalled = res.status in (2, 4)  # the trust radius fell below xtol (4: with the constraint unmet)
-            if not stalled or stop["why"] or stop["optimal"] or nit >= max_iter:
-                break
+        lam, nit, res = _restarted(
+            objective, con, np.asarray(lam0, dtype=float), hessian, callback, max_iter, stop
+        )
     except EvaluationFailed as err:
         last = steps[-1] if steps else OptimizerStep(lam0, np.nan, np.nan, np.inf)
         return OptimizerResult(
@@ -229,6 +204,55 @@ def minimise_on_target(
         steps,
         stop["optimal"],
     )
+
+
+def _stop_test(constraint, steps: list, stop: dict, rel_tol: float, constraint_tol: float, deadline: float):
+    """trust-constr's callback: record each iterate in ``steps``; stop at the optimality test or the deadline.
+
+    ``stop`` is updated in place: the optimality tolerance at the iterate (``gtol``), whether it
+    passed the test with the constraint met (``optimal``), and why it stopped early (``why``).
+    """
+
+    def callback(lam, state) -> bool:
+        residual, _ = constraint(lam)
+        steps.append(
+            OptimizerStep(lam.copy(), float(state.fun), float(np.linalg.norm(residual)), state.optimality)
+        )
+        stop["gtol"] = rel_tol * max(float(np.max(np.abs(state.grad))), 1e-300)
+        stop["optimal"] = (
+            state.optimality <= stop["gtol"] and float(np.max(np.abs(residual))) < constraint_tol
+        )
+        if not stop["optimal"] and time.perf_counter() > deadline:
+            stop["why"] = "time"
+        return stop["optimal"] or bool(stop["why"])
+
+    return callback
+
+
+def _scaled_constraint(objective, constraint, lam0, rel_tol: float, constraint_tol: float):
+    """constraint(lam)[0] = 0 with the residual's weight in the merit function: the optimality
+    tolerance at lam0 per constraint_tol."""
+    scale = rel_tol * max(float(np.max(np.abs(objective(lam0)[1]))), 1e-300) / constraint_tol
+    return NonlinearConstraint(
+        lambda lam: scale * constraint(lam)[0],
+        0.0,
+        0.0,
+        jac=lambda lam: scale * constraint(lam)[1],
+        hess=BFGS(),
+    )
+
+
+def _restarted(objective, con, lam, hessian, callback, max_iter: int, stop: dict):
+    """trust-constr from ``lam``, restarted (a fresh BFGS model) after a stall on its trust radius
+    (xtol), at most RESTARTS times; (lam, iterations, the last result)."""
+    nit, res = 0, None
+    for _ in range(RESTARTS + 1):
+        res = _trust_constr(objective, con, lam, hessian, callback, max(max_iter - nit, 1))
+        lam, nit = res.x, nit + int(res.nit)
+        stalled = res.status in (2, 4)  # the trust radius fell below xtol (4: with the constraint unmet)
+        if not stalled or stop["why"] or stop["optimal"] or nit >= max_iter:
+            break
+    return lam, nit, res
 
 
 def _trust_constr(objective, constraint, lam, hessian, callback, max_iter: int):

@@ -1,10 +1,11 @@
 """A variable-order BDF (orders 1-5) whose whole integration loop is compiled (numba).
 
 The step, order and interpolation logic follow scipy's ``BDF``
-(scipy/integrate/_ivp/bdf.py: quasi-constant step, difference array) with its
-kappas set to 0 (the plain BDF formulas; scipy's NDF kappas put J(T) 2e-6 off, see
-docs/integrators.md).  The corrector follows LSODE's: a simultaneous Newton iteration on the
-whole augmented system (:mod:`slipplan.simulation.augmented`) with the matrix diag(I - cA, ..., I - cA, I),
+(scipy/integrate/_ivp/bdf.py: quasi-constant step, difference array, whose operations are in
+:mod:`~slipplan.simulation.integrators.bdf_differences`) with its kappas set to 0 (the plain BDF
+formulas; scipy's NDF kappas put J(T) 2e-6 off, see docs/integrators.md).  The corrector follows
+LSODE's: a simultaneous Newton iteration on the whole augmented system
+(:mod:`slipplan.simulation.augmented`) with the matrix diag(I - cA, ..., I - cA, I),
 one 10 x 10 matrix shared by the state and every column of J and solved through its 5 x 5
 Schur complement (A = [[0, I], [A21, A22]] for x = (w, w_dot)); A is re-evaluated every 20
 steps and after a failed corrector, the convergence test is LSODE's, and the rate estimate is
@@ -25,16 +26,21 @@ from numba import njit
 from slipplan.model.dynamics import N_STATE, state_jacobian
 from slipplan.simulation.augmented import augmented_rhs, augmented_rhs_into, control_vector
 from slipplan.simulation.integrators.base import Attempt, SimulationStatus, System
+from slipplan.simulation.integrators.bdf_differences import (
+    ALPHA,
+    MAX_ORDER,
+    change_d,
+    interpolate,
+    predict,
+    update_differences,
+)
 from slipplan.simulation.integrators.bdf_newton import newton_matrix, newton_update, norm, weights
 
-MAX_ORDER = 5
 NEWTON_MAXITER = 3  # LSODE's maxcor
 NEWTON_SHRINK = 0.25  # LSODE's step factor after a failed corrector with a fresh Jacobian
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 MIN_GAIN = 1.1  # a step factor in [1, MIN_GAIN) after an accepted step keeps step and order
-GAMMA = np.concatenate((np.zeros(1), np.cumsum(1.0 / np.arange(1, MAX_ORDER + 1))))
-ALPHA = GAMMA  # kappa = 0: the BDF formulas
 ERROR_CONST = 1.0 / np.arange(1, MAX_ORDER + 2)
 
 SUCCESS, WORK_LIMIT, FAILED = 0, 1, 2
@@ -42,51 +48,6 @@ EPS = np.finfo(np.float64).eps
 JACOBIAN_MAX_AGE = 20  # accepted steps between Jacobian evaluations (LSODE's msbp)
 LOCATES_SWITCHES = False  # dense grids get simulate's switch refinement
 TIGHTENS_ATOL = True  # the optimizer's tighter atol keeps it off its xtol stall (docs/integrators.md)
-
-
-@njit(cache=True, error_model="numpy")
-def _compute_r(order, factor):
-    """The matrix that changes the difference array's step size by ``factor`` (scipy's compute_R)."""
-    m = np.zeros((order + 1, order + 1))
-    m[0, :] = 1.0
-    for i in range(1, order + 1):
-        for j in range(1, order + 1):
-            m[i, j] = (i - 1 - factor * j) / i
-    for i in range(1, order + 1):
-        for j in range(order + 1):
-            m[i, j] *= m[i - 1, j]
-    return m
-
-
-@njit(cache=True, error_model="numpy")
-def _change_d(d, order, factor):
-    """Rescale the difference array to a step ``factor`` times the current one (scipy's change_D)."""
-    r = _compute_r(order, factor)
-    u = _compute_r(order, 1.0)
-    n = order + 1
-    ru = np.zeros((n, n))
-    for i in range(n):
-        for k in range(n):
-            for j in range(n):
-                ru[i, j] += r[i, k] * u[k, j]
-    old = d[:n].copy()
-    d[:n] = 0.0
-    for k in range(n):  # D[j] = sum_k RU[k, j] D_old[k], contiguous along the components
-        for j in range(n):
-            f = ru[k, j]
-            for i in range(d.shape[1]):
-                d[j, i] += f * old[k, i]
-
-
-@njit(cache=True, error_model="numpy")
-def _interpolate(d, order, t_new, h, t):
-    """The BDF interpolant of the last step at t (scipy's BdfDenseOutput)."""
-    z = d[0].copy()
-    prod = 1.0
-    for k in range(order):
-        prod *= (t - (t_new - h * k)) / (h * (1 + k))
-        z += d[k + 1] * prod
-    return z
 
 
 @njit(cache=True, error_model="numpy")
@@ -178,11 +139,11 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
             return z_out, FAILED, steps, n_rhs, n_jac
         steps += 1
         if t + h_abs >= t_end or t_end - (t + h_abs) < 1e-12 * max(1.0, abs(t_end)):
-            _change_d(diffs, k_ord, (t_end - t) / h_abs)
+            change_d(diffs, k_ord, (t_end - t) / h_abs)
             h_abs, n_equal = t_end - t, 0
         h = h_abs
         t_new = t_end if h == t_end - t else t + h
-        _predict(diffs, k_ord, z_pred, psi, atol, rtol, weight)
+        predict(diffs, k_ord, z_pred, psi, atol, rtol, weight)
         c = h / ALPHA[k_ord]
         if c != m_c:
             newton_matrix(a, c, newton)
@@ -199,7 +160,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
                 jac_age, m_c = 0, np.nan
             else:
                 h_abs *= NEWTON_SHRINK
-                _change_d(diffs, k_ord, NEWTON_SHRINK)
+                change_d(diffs, k_ord, NEWTON_SHRINK)
                 n_equal = 0
             continue
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
@@ -209,13 +170,13 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
             if math.isfinite(error_norm):
                 factor = max(MIN_FACTOR, safety * error_norm ** (-1.0 / (k_ord + 1)))
             h_abs *= factor
-            _change_d(diffs, k_ord, factor)
+            change_d(diffs, k_ord, factor)
             n_equal = 0
             continue
         t = t_new
-        _update_differences(diffs, k_ord, d)
+        update_differences(diffs, k_ord, d)
         while j_out < n_out and t_out[j_out] <= t:
-            z_out[j_out] = diffs[0] if t_out[j_out] == t else _interpolate(diffs, k_ord, t, h, t_out[j_out])
+            z_out[j_out] = diffs[0] if t_out[j_out] == t else interpolate(diffs, k_ord, t, h, t_out[j_out])
             j_out += 1
         jac_age += 1
         if jac_age >= JACOBIAN_MAX_AGE:  # LSODE's msbp: a fresh Jacobian every 20 steps
@@ -231,42 +192,8 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
             continue
         k_ord = k_new
         h_abs *= factor
-        _change_d(diffs, k_ord, factor)
+        change_d(diffs, k_ord, factor)
     return z_out, SUCCESS, steps, n_rhs, n_jac
-
-
-@njit(cache=True, error_model="numpy")
-def _update_differences(diffs, k_ord, d):
-    """D[k+2] = d - D[k+1], D[k+1] = d, D[i] += D[i+1] for i = k..0 (scipy's BDF after a step).
-
-    Row by row, so that every inner loop runs along the components (contiguous).
-    """
-    nz = d.shape[0]
-    for i in range(nz):
-        diffs[k_ord + 2, i] = d[i] - diffs[k_ord + 1, i]
-        diffs[k_ord + 1, i] = d[i]
-    for k in range(k_ord, -1, -1):
-        for i in range(nz):
-            diffs[k, i] += diffs[k + 1, i]
-
-
-@njit(cache=True, error_model="numpy")
-def _predict(diffs, k_ord, z_pred, psi, atol, rtol, weight):
-    """The predictor sum(D[0..k]), psi = sum(gamma_j D[j]) / alpha_k (scipy's BDF) and the
-    error weights 1 / (atol + rtol |z_pred|) of the step; row by row, as above."""
-    nz = z_pred.shape[0]
-    for i in range(nz):
-        z_pred[i] = diffs[0, i]
-        psi[i] = 0.0
-    for k in range(1, k_ord + 1):
-        gamma = GAMMA[k]
-        for i in range(nz):
-            z_pred[i] += diffs[k, i]
-            psi[i] += gamma * diffs[k, i]
-    alpha = ALPHA[k_ord]
-    for i in range(nz):
-        psi[i] /= alpha
-    weights(atol, rtol, z_pred, weight)
 
 
 @njit(cache=True, error_model="numpy")

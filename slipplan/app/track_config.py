@@ -1,0 +1,152 @@
+"""The config of ``slipplan-track`` (conf/track.yaml) and its conversion to the core's types.
+
+The ``tracking`` and ``truth`` sections and the ``controller`` group are registered in Hydra's
+ConfigStore from the core's dataclasses, and the ``matrix`` section's keys are the fields of
+:class:`~slipplan.analysis.mismatch_matrix.Matrix`, so their defaults and allowed values live in
+one place.  :func:`to_track_spec` validates everything and names a bad value by its dotted key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+from hydra import compose
+from hydra.core.config_store import ConfigStore
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from slipplan.analysis.mismatch_matrix import Matrix
+from slipplan.app.compose import initialize
+from slipplan.app.config import ConfigError
+from slipplan.app.errors import did_you_mean
+from slipplan.model.surfaces import SURFACES
+from slipplan.tracking.controllers import CONTROLLERS
+from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.truth import Mismatch
+from slipplan.validation import require
+
+TOP_KEYS = ("plan", "output_root", "tracking", "truth", "controller", "matrix")
+MATRIX_KEYS = tuple(f.name for f in fields(Matrix))
+
+
+def controller_settings(name: str):
+    """The Settings dataclass of controller ``name``."""
+    return CONTROLLERS[name].Settings
+
+
+def register_track_configs() -> None:
+    """The ``track_schema`` (tracking and truth sections) and one ``controller`` option per controller."""
+    store = ConfigStore.instance()
+    store.store(
+        name="track_schema", node={"tracking": asdict(TrackingOptions()), "truth": asdict(Mismatch())}
+    )
+    for name in CONTROLLERS:
+        store.store(group="controller", name=name, node={"name": name, **asdict(controller_settings(name)())})
+
+
+@dataclass(frozen=True)
+class TrackSpec:
+    """One closed loop's config in the core's types."""
+
+    plan: str
+    controller: str
+    settings: object  # the controller's Settings
+    options: TrackingOptions
+    mismatch: Mismatch
+    output_root: str
+    resolved: dict
+
+    def settings_of(self, names) -> dict:
+        """Each named controller's default settings, this spec's own for its controller."""
+        return {n: self.settings if n == self.controller else controller_settings(n)() for n in names}
+
+
+def _section(d: dict, name: str, cls) -> object:
+    data = d.get(name) or {}
+    known = [f.name for f in fields(cls)]
+    extra = [k for k in data if k not in known]
+    require(
+        not extra,
+        f"{name}.{extra[0]}" if extra else name,
+        f"no such setting{did_you_mean(extra[0], known) if extra else ''} (settings: {', '.join(known)})",
+    )
+    try:
+        return cls(**data)
+    except TypeError as err:
+        raise ConfigError(f"{name}: {err}") from None
+
+
+def resolved(cfg) -> dict:
+    try:
+        return OmegaConf.to_container(cfg, resolve=True)
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"{getattr(err, 'full_key', '') or 'config'}: {err.msg}") from None
+
+
+def to_track_spec(cfg) -> TrackSpec:
+    """Validate the composed track config; :class:`ConfigError` names the dotted key."""
+    d = resolved(cfg)
+    extra = [k for k in d if k not in TOP_KEYS]
+    require(not extra, extra[0] if extra else "", f"no such setting (settings: {', '.join(TOP_KEYS)})")
+    controller = dict(d["controller"])
+    name = controller.pop("name")
+    require(name in CONTROLLERS, "controller.name", f"must be one of {tuple(CONTROLLERS)}, got {name!r}")
+    settings = _section({"controller": controller}, "controller", controller_settings(name))
+    options = _section(d, "tracking", TrackingOptions)
+    mismatch = _section(d, "truth", Mismatch)
+    matrix_of(d)  # the matrix section is checked too, so that a typo there fails here
+    return TrackSpec(str(d["plan"]), name, settings, options, mismatch, str(d["output_root"]), d)
+
+
+def matrix_of(d: dict) -> Matrix:
+    """The ``matrix`` section as :class:`~slipplan.analysis.mismatch_matrix.Matrix`."""
+    m = dict(d.get("matrix") or {})
+    extra = [k for k in m if k not in MATRIX_KEYS]
+    require(
+        not extra,
+        f"matrix.{extra[0]}" if extra else "matrix",
+        f"no such setting (settings: {', '.join(MATRIX_KEYS)})",
+    )
+    missing = [k for k in MATRIX_KEYS if k not in m]
+    require(not missing, f"matrix.{missing[0]}" if missing else "matrix", "missing")
+    for c in m["controllers"]:
+        require(
+            c in CONTROLLERS,
+            "matrix.controllers",
+            f"must name controllers of {tuple(CONTROLLERS)}, got {c!r}",
+        )
+    for s in m["surfaces"]:
+        require(s in SURFACES, "matrix.surfaces", f"must name Table 2 surfaces {tuple(SURFACES)}, got {s!r}")
+    for v in m["mass_factor"]:
+        Mismatch(mass_factor=v)
+    for v in m["c1_factor"]:
+        Mismatch(c1_factor=v)
+    for v in m["lateral_attenuation"]:
+        Mismatch(lateral_attenuation=v)
+    for v in m["contact_speed_eps"]:
+        Mismatch(contact_speed_eps=v)
+    for s in m["seeds"]:
+        TrackingOptions(seed=s)
+    TrackingOptions(position_noise=m["position_noise"], heading_noise=m["heading_noise"])
+    as_tuple = {k: tuple(m[k]) for k in MATRIX_KEYS if isinstance(m[k], list)}
+    return Matrix(**{**m, **as_tuple})
+
+
+def compose_track(overrides: list[str]):
+    """conf/track.yaml with ``overrides`` (the compose API, as ``slipplan-track`` sees it)."""
+    initialize()
+    register_track_configs()
+    return compose(config_name="track", overrides=list(overrides))
+
+
+def track_keys(section: str, overrides: list[str]) -> list[str]:
+    """The settings of a section of the track config (``controller``: of the chosen controller)."""
+    if section == "controller":
+        chosen = [o.split("=", 1)[1] for o in overrides if o.startswith("controller=")]
+        name = chosen[-1] if chosen and chosen[-1] in CONTROLLERS else compose_track([]).controller.name
+        return [f.name for f in fields(controller_settings(name))]
+    return {
+        "tracking": [f.name for f in fields(TrackingOptions)],
+        "truth": [f.name for f in fields(Mismatch)],
+        "matrix": list(MATRIX_KEYS),
+    }.get(section, [])
