@@ -165,3 +165,21 @@ def test_the_bdf_path_agrees_with_tight_lsoda_and_radau_to_1e_6_on_every_surface
         assert relative(new.jacobian, ref.jacobian) < 1e-6, name
         for key, value in ref.integrals.items():
             assert abs(new.integrals[key] - value) < 1e-6 * abs(value), (name, key)
+
+
+def test_a_radau_held_step_has_the_same_bits_at_one_and_two_blas_threads():
+    """The held interval from rest with its linearisation (the one that needs Radau in a sampled loop)."""
+    from threadpoolctl import threadpool_limits
+
+    from slipplan.simulation.sampled import held_step
+
+    problem, _ = paper_problem("fig3")
+    radau = IntegratorOptions(integrator="Radau", fallback=None)
+    steps = []
+    for threads in (1, 2):
+        with threadpool_limits(limits=threads, user_api="blas"):
+            steps.append(held_step(problem.model, np.array([0.3, 0.2]), problem.x0, 0.05, linearise=True,
+                                   options=radau))  # fmt: skip
+    assert steps[0].success and steps[1].success
+    for name in ("x", "A", "B"):
+        assert np.array_equal(getattr(steps[0], name), getattr(steps[1], name)), name
