@@ -2,7 +2,9 @@
 #   slipplan-track plan=results/runs/<run_id> controller=tvlqr truth.surface=snow truth.mass_factor=1.1
 # and the mismatch matrix of `snakemake --cores 2 tracking` (the `matrix` section below).
 # The `tracking` and `truth` sections and each controller's settings take their defaults from the
-# core's dataclasses (slipplan/tracking/options.py, truth.py, controllers/*.py); see them all with
+# core's dataclasses (slipplan/tracking/options.py, truth.py, controllers/*.py), and
+# matrix.controllers (every registered controller, in the registry's order) from
+# slipplan/tracking/controllers/__init__.py; see them all with
 #   slipplan-track --cfg
 defaults:
   - track_schema
@@ -13,7 +15,6 @@ plan: ???  # a stored run directory: results/runs/<run_id> (its config.yaml and 
 output_root: results/tracking/single
 
 matrix:  # each mismatch alone, on every paper plan; noise-free, then one noisy run per seed
-  controllers: [open_loop, tvlqr, nmpc, adaptive_nmpc, backstepping]
   surfaces: [asphalt_dry, asphalt_wet, concrete_dry, cobblestones_dry, cobblestones_wet, snow, ice]
   mass_factor: [0.9, 1.1, 1.2]
   lateral_attenuation: [0.90, 0.95]

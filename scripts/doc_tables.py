@@ -12,6 +12,7 @@ import pandas as pd
 
 from slipplan.analysis.paper import TABLE3
 from slipplan.simulation.augmented import INTEGRAL_NAMES
+from slipplan.tracking.controllers import in_order, label
 
 
 def cell(ours: float, paper: float | None) -> str:
@@ -32,9 +33,9 @@ def paper_runs(summary: pd.DataFrame) -> str:
 
 
 def tracking_headline(t: pd.DataFrame) -> str:
-    """docs/tracking.md's table: terminal position error per controller and kind of mismatch."""
-    order = ("open_loop", "tvlqr", "nmpc", "adaptive_nmpc", "backstepping")  # docs/tracking.md's columns
-    controllers = [c for c in order if c in set(t["controller"])]
+    """docs/tracking.md's table: terminal position error per controller (the registry's order and
+    labels, one column each) and kind of mismatch."""
+    controllers = in_order(t["controller"])
     clean = t[~t["noisy"]]
     own = clean["truth_surface"] == clean["plan_surface"]
     surface = (~own) & (clean["status"] == "completed")
@@ -45,24 +46,22 @@ def tracking_headline(t: pd.DataFrame) -> str:
         "k_s, c1, eps": own & clean["perturbation"].str.match(r"^(k_s|c1|eps)"),
         "other surface, reachable": surface,
     }
-    lines = ["| mismatch (no noise) | cells | " + " | ".join(controllers) + " |"]
-    lines.append("| --- | --- |" + " --- |" * t["controller"].nunique())
+    lines = ["| mismatch (no noise) | cells | " + " | ".join(label(c) for c in controllers) + " |"]
+    lines.append("| --- | --- |" + " --- |" * len(controllers))
     for name, mask in kinds.items():
         sub = clean[mask]
         cols = []
         for c in controllers:
             e = sub[sub["controller"] == c]["position_error"]
             cols.append(f"{e.median():.2g} / {e.max():.2g}")
-        lines.append(f"| {name} | {int(mask.sum() / t['controller'].nunique())} | " + " | ".join(cols) + " |")
+        lines.append(f"| {name} | {int(mask.sum() / len(controllers))} | " + " | ".join(cols) + " |")
     noisy = t[t["noisy"] & (t["perturbation"] == "none")]
     cols = [
         f"{noisy[noisy['controller'] == c]['position_error'].median():.2g} / "
         f"{noisy[noisy['controller'] == c]['position_error'].max():.2g}"
         for c in controllers
     ]
-    lines.append(
-        f"| none, pose noise | {len(noisy) // t['controller'].nunique()} | " + " | ".join(cols) + " |"
-    )
+    lines.append(f"| none, pose noise | {len(noisy) // len(controllers)} | " + " | ".join(cols) + " |")
     counts = {}
     for c in ("nmpc", "adaptive_nmpc"):
         within = clean[surface & (clean["controller"] == c)]["position_error"]

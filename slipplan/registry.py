@@ -12,19 +12,25 @@ from types import ModuleType
 
 
 class LazyRegistry(Mapping):
-    """``registry[name]`` is the module ``package.names[name]``, imported the first time it is asked for."""
+    """``registry[name]`` is the module ``package.names[name]``, imported the first time it is asked for.
+
+    ``names`` (name -> module, relative to ``package``; its order is the registry's) is public: one
+    entry of it registers a variant."""
 
     def __init__(self, package: str, names: dict[str, str]) -> None:
-        self._package, self._names = package, names
+        self._package, self.names = package, names
 
     def __getitem__(self, name: str) -> ModuleType:
-        return importlib.import_module(f"{self._package}.{self._names[name]}")
+        return importlib.import_module(f"{self._package}.{self.names[name]}")
+
+    def __contains__(self, name: object) -> bool:  # without importing the module
+        return name in self.names
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._names)
+        return iter(self.names)
 
     def __len__(self) -> int:
-        return len(self._names)
+        return len(self.names)
 
 
 def lazy_attributes(package: str, public: dict[str, str]):

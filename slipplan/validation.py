@@ -7,6 +7,9 @@ error under the same key, so a value is accepted or rejected in one place only.
 The bounds are generous physical or numerical limits: inside them every run
 ends with a status (the integrator and the planner have work and time budgets),
 outside them a run would hang, overflow or mean nothing.
+A plug-in variant declares its own settings' bounds next to its settings (a tracking
+controller's ``BOUNDS``, config keys ``controller.<field>``) and checks them with
+:func:`check_fields`, so that adding a variant edits no table here.
 """
 
 from __future__ import annotations
@@ -98,24 +101,7 @@ LIMITS: dict[str, Interval] = {
     "tracking.torque_limit": Interval(0.0, 1e4, lo_open=True),  # N m
     "truth.mass_factor": Interval(0.1, 10.0),
     "truth.c1_factor": Interval(0.1, 10.0),
-    "controller.q_position": Interval(0.0, 1e12),
-    "controller.q_heading": Interval(0.0, 1e12),
-    "controller.q_velocity": Interval(0.0, 1e12),
-    "controller.q_wheel_speed": Interval(0.0, 1e12),
-    "controller.r": Interval(0.0, 1e12, lo_open=True),
-    "controller.terminal_factor": Interval(0.0, 1e12),
-    "controller.iterations": Interval(1, 100, integer=True),  # nmpc: Gauss-Newton steps per sample
-    "controller.every": Interval(1, 1e5, integer=True),  # nmpc: re-plan every this many samples
-    "controller.damping": Interval(0.0, 1e3),  # nmpc: relative damping of the pseudo-inverses
-    "controller.tracking_weight": Interval(0.0, 1.0),  # nmpc: the tracking task's share of its step
-    "controller.trust_radius": Interval(1e-3, 1e3),  # nmpc: |dlambda| <= trust_radius max(|lambda|, 1)
-    "controller.adapt_gain": Interval(0.0, 1.0, lo_open=True),  # nmpc: the friction estimator's step share
-    "controller.max_steps": Interval(1, 1e7, integer=True),  # nmpc: steps of each of its simulations
-    "controller.tail_samples": Interval(0, 1e5, integer=True),  # nmpc: the held-torque tail
-    "controller.k_x": Interval(0.0, 1e4),  # backstepping: 1/s
-    "controller.k_y": Interval(0.0, 1e4),  # backstepping: 1/m^2
-    "controller.k_theta": Interval(0.0, 1e4),  # backstepping: 1/m
-    "controller.k_wheel": Interval(0.0, 1e4),  # backstepping: 1/s
+    # a tracking controller's settings (controller.<field>): its module's BOUNDS
 }
 LIMITS["objective.decay1"] = LIMITS["planner.decay[1]"]  # the objective's own gamma1 (planner.decay[1] null)
 LIMITS["basis.lambda0_head"] = LIMITS["basis.lambda0_tail"] = LIMITS["basis.lambda0"]
@@ -128,11 +114,20 @@ LIMITS.update(
 )
 
 
-def check(key: str, value):
-    """``value`` if it lies in ``LIMITS[key]``, else :class:`InvalidValue` naming ``key`` and the range."""
-    if not LIMITS[key].contains(value):
-        raise InvalidValue(f"{key}: must be {LIMITS[key]}, got {value!r}")
+def check(key: str, value, interval: Interval | None = None):
+    """``value`` if it lies in ``interval`` (by default ``LIMITS[key]``), else :class:`InvalidValue`
+    naming ``key`` and the range."""
+    interval = LIMITS[key] if interval is None else interval
+    if not interval.contains(value):
+        raise InvalidValue(f"{key}: must be {interval}, got {value!r}")
     return value
+
+
+def check_fields(section: str, settings, bounds: dict[str, Interval]) -> None:
+    """Every field of ``settings`` named in ``bounds`` inside its interval, an error naming
+    ``section.<field>`` (the key the user typed) otherwise."""
+    for name, interval in bounds.items():
+        check(f"{section}.{name}", getattr(settings, name), interval)
 
 
 def check_each(key: str, values: Iterable, size: int | None = None) -> list:

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from slipplan.analysis.robustness import PERTURBATIONS, execute, perturbed_model
+from slipplan.analysis.robustness import PERTURBATIONS, execute
 from slipplan.app.aggregate import robustness_table
 from slipplan.app.compose import compose_run
 from slipplan.app.config import to_run_spec
@@ -15,6 +15,7 @@ from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES
 from slipplan.planning import plan
 from slipplan.simulation.simulate import simulate
+from slipplan.tracking.truth import true_model
 from tests.conftest import paper_problem
 
 
@@ -56,7 +57,7 @@ def test_an_even_load_split_is_the_symmetric_model_and_an_uneven_one_breaks_the_
     even = dataclasses.replace(problem.model, wheel_load_split=0.5)
     assert np.array_equal(even.pack(), SlipModel(surface=problem.model.surface).pack())
     straight = execute(problem, lam, even)
-    uneven = perturbed_model(problem.model, "load 45/55")
+    uneven = true_model(problem.model, PERTURBATIONS["load split 0.45"])
     assert uneven.wheel_load_split == 0.45
     x_even = simulate(even, problem.basis, lam, problem.x0, sensitivity=False).x_final
     x_uneven = simulate(uneven, problem.basis, lam, problem.x0, sensitivity=False).x_final

@@ -371,3 +371,104 @@ def test_the_matrix_figure_shows_the_tables_noise_free_errors_in_the_matrix_orde
     assert grids["tvlqr"].loc["fig4 (asphalt_dry)", "snow"] == 10.0**-1
     written = tracking_figure(table, tmp_path / "tracking")
     assert all(Path(path).stat().st_size > 10_000 for path in written)
+
+
+DUMMY = '''"""``dummy``: the reference's held torque, with a setting ``r`` bounded by its own module."""
+
+from dataclasses import dataclass
+
+from slipplan.validation import Interval, check_fields
+
+LABEL = "dummy (u_ref held)"
+STATELESS = True
+BOUNDS = {"r": Interval(1.0, 2.0)}  # tvlqr's r is (0, 1e12]: each controller bounds its own
+
+
+@dataclass(frozen=True)
+class Settings:
+    r: float = 1.5
+
+    def __post_init__(self) -> None:
+        check_fields("controller", self, BOUNDS)
+
+
+class Controller:
+    def __init__(self, reference, settings=Settings()):
+        self.reference, self.failures = reference, 0
+
+    def control(self, k, j, x_measured):
+        return self.reference.u[k]
+'''
+
+
+def test_a_new_controller_is_one_module_and_one_registry_line(tmp_path, monkeypatch, capsys):
+    """A controller module (here in tmp_path) and one entry of the registry put it in the config, the
+    matrix, the figures and the docs' table; no other file names it."""
+    import copy
+    import dataclasses
+    import importlib.util
+    import sys
+
+    import matplotlib
+    import pandas as pd
+    from hydra.core.config_store import ConfigStore
+
+    from slipplan.analysis.tracking import track_plan
+    from slipplan.app.track_config import compose_track, matrix_of, to_track_spec
+    from slipplan.figures.tracking import matrix_grids, paths_figure, tracking_figure
+    from tests.conftest import paper_spec
+
+    matplotlib.use("Agg")
+    (tmp_path / "dummy.py").write_text(DUMMY)
+    name = "slipplan.tracking.controllers.dummy"
+    module = importlib.util.module_from_spec(
+        importlib.util.spec_from_file_location(name, tmp_path / "dummy.py")
+    )
+    module.__spec__.loader.exec_module(module)
+    monkeypatch.setitem(sys.modules, name, module)
+    monkeypatch.setitem(CONTROLLERS.names, "dummy", "dummy")  # the one registry line
+    store = ConfigStore.instance()
+    monkeypatch.setattr(store, "repo", copy.deepcopy(store.repo))  # the registration ends with the test
+
+    spec = to_track_spec(compose_track(["plan=x", "controller=dummy", "controller.r=2"]))
+    assert spec.controller == "dummy" and spec.settings == module.Settings(r=2.0)
+    with pytest.raises(SystemExit):  # its own bound, under the key the user typed
+        track_main(["plan=results/runs/none", "controller=dummy", "controller.r=0.5"])
+    assert "controller.r: must be a finite number in [1, 2], got 0.5" in capsys.readouterr().err
+    matrix = matrix_of(spec.resolved)
+    assert matrix.controllers == ("open_loop", "tvlqr", "nmpc", "adaptive_nmpc", "backstepping", "dummy")
+
+    axes = dict(surfaces=(), mass_factor=(1.1,), lateral_attenuation=(), c1_factor=(), contact_speed_eps=())
+    small = dataclasses.replace(matrix, controllers=("open_loop", "dummy"), seeds=(), **axes)
+    run_spec, (_, lam) = paper_spec("fig3", "planner.stop_rule=first"), planned()
+    summary = {"run_id": "fig3", "experiment": "fig3", "surface": run_spec.problem.model.surface.name,
+               "final_error": 0.0}  # fmt: skip
+    rows, frames = track_plan(
+        run_spec, lam, summary, small, spec.options, spec.settings_of(small.controllers)
+    )
+    table = pd.DataFrame(rows)
+    assert list(table["controller"]) == ["open_loop", "dummy"] * 2  # none, mass x1.1
+    dummy, baseline = table[table["controller"] == "dummy"], table[table["controller"] == "open_loop"]
+    assert list(dummy["position_error"]) == list(baseline["position_error"])  # it applied u_ref
+    assert list(dummy["controller_failures"]) == [0, 0]
+
+    assert list(matrix_grids(table)) == ["open_loop", "dummy"]
+    tracking_figure(table, tmp_path / "tracking")
+    trajectories = pd.concat(frames, ignore_index=True)
+    assert paths_figure(table, trajectories, "fig3", "mass x1.1", tmp_path / "paths")
+
+    scripts = Path(__file__).resolve().parents[1] / "scripts" / "doc_tables.py"
+    doc_tables = importlib.util.module_from_spec(
+        importlib.util.spec_from_file_location("doc_tables", scripts)
+    )
+    doc_tables.__spec__.loader.exec_module(doc_tables)
+    head, rule, *_ = doc_tables.tracking_headline(table).splitlines()
+    assert head == "| mismatch (no noise) | cells | open_loop | dummy (u_ref held) |"
+    assert rule == "| --- | --- | --- | --- |"
+
+
+def test_the_closed_loop_runs_on_the_references_grid_and_refuses_another_sample_period():
+    ref = reference()
+    assert ref.sample_period == 0.05 and np.array_equal(ref.t, np.arange(ref.n_samples + 1) * 0.05)
+    with pytest.raises(ValueError, match=r"^tracking.sample_period: the reference is sampled at 0.05 s"):
+        closed_loop(ref, Recorder(ref), ref.problem.model, TrackingOptions(sample_period=0.1))

@@ -2,8 +2,9 @@
 
 A *cell* is (plan, mismatch, noise seed); every controller of the matrix drives it from the same
 sampled reference.  :func:`cell_rows` returns one row per controller with the terminal errors,
-the tracking errors, the integrals, saturation, the controller's wall time per sample, the
-reachability flags and, beside each, the cell's open-loop terminal error.  The applied torques
+the tracking errors, the integrals, saturation, the controller's wall time per sample and the count
+of its own simulations that failed (``failures``), the reachability flags and, beside each, the
+cell's open-loop terminal error.  The applied torques
 of each closed loop are returned too, so that every run can be replayed open loop.
 :func:`track_plan` drives every cell of the matrix (:mod:`slipplan.analysis.mismatch_matrix`)
 on one stored plan, and :func:`trajectory_frame` gives each closed loop's samples as a table.
@@ -112,12 +113,13 @@ def cell_rows(reference: SampledReference, mismatch: Mismatch, options: Tracking
     rows, torques = [], []
     for name, factory in factories.items():
         if unreachable and name != BASELINE:  # no controller can get there: only the plan is driven
-            rows.append(
-                {**cell, "controller": name, "status": UNREACHABLE, **NOT_RUN, "message": unreachable}
-            )
+            not_run = {"status": UNREACHABLE, **NOT_RUN, "controller_failures": 0, "message": unreachable}
+            rows.append({**cell, "controller": name, **not_run})
             torques.append((name, None))
             continue
-        loop = closed_loop(reference, factory(), plant, options)
+        controller = factory()
+        failed = getattr(controller, "failures", 0)  # a stateless controller serves several loops
+        loop = closed_loop(reference, controller, plant, options)
         status = UNREACHABLE if unreachable and loop.status.name == "completed" else loop.status.name
         rows.append(
             {
@@ -125,6 +127,7 @@ def cell_rows(reference: SampledReference, mismatch: Mismatch, options: Tracking
                 "controller": name,
                 "status": status,
                 **loop_metrics(reference, loop, p),
+                "controller_failures": int(getattr(controller, "failures", 0) - failed),
                 "message": unreachable or loop.message,
             }
         )
@@ -150,10 +153,10 @@ def track_plan(spec, lam: np.ndarray, summary, matrix, options: TrackingOptions,
         options=spec.options.simulation,
     )
     factories = build_controllers(reference, settings)
-    left_error = held_error(spec.problem, lam, options.sample_period, "left", spec.options.simulation)
+    left_error = held_error(spec.problem, lam, reference.sample_period, "left", spec.options.simulation)
     plan_cols = {
         **_plan_columns(summary),
-        "sample_period": options.sample_period,
+        "sample_period": reference.sample_period,
         "hold": options.hold,
         "reference_error": reference.terminal_error,
         "left_hold_error": left_error,

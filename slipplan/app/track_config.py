@@ -1,9 +1,10 @@
 """The config of ``slipplan-track`` (conf/track.yaml) and its conversion to the core's types.
 
 The ``tracking`` and ``truth`` sections and the ``controller`` group are registered in Hydra's
-ConfigStore from the core's dataclasses, and the ``matrix`` section's keys are the fields of
-:class:`~slipplan.analysis.mismatch_matrix.Matrix`, so their defaults and allowed values live in
-one place.  :func:`to_track_spec` validates everything and names a bad value by its dotted key.
+ConfigStore from the core's dataclasses and the controller registry (which also gives the default
+``matrix.controllers``: every controller, in its order), and the ``matrix`` section's keys are the
+fields of :class:`~slipplan.analysis.mismatch_matrix.Matrix`, so their defaults and allowed values
+live in one place.  :func:`to_track_spec` validates everything and names a bad value by its dotted key.
 """
 
 from __future__ import annotations
@@ -35,11 +36,15 @@ def controller_settings(name: str):
 
 
 def register_track_configs() -> None:
-    """The ``track_schema`` (tracking and truth sections) and one ``controller`` option per controller."""
+    """The ``track_schema`` (tracking and truth sections, ``matrix.controllers``) and one
+    ``controller`` option per registered controller."""
     store = ConfigStore.instance()
-    store.store(
-        name="track_schema", node={"tracking": asdict(TrackingOptions()), "truth": asdict(Mismatch())}
-    )
+    schema = {
+        "tracking": asdict(TrackingOptions()),
+        "truth": asdict(Mismatch()),
+        "matrix": {"controllers": list(CONTROLLERS)},
+    }
+    store.store(name="track_schema", node=schema)
     for name in CONTROLLERS:
         store.store(group="controller", name=name, node={"name": name, **asdict(controller_settings(name)())})
 

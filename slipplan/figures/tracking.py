@@ -1,33 +1,61 @@
-"""The closed-loop tracking figures: the mismatch matrix and the paths of one telling case."""
+"""The closed-loop tracking figures: the mismatch matrix and the paths of one telling case.
+
+The controllers, their order and their labels are the registry's
+(:mod:`slipplan.tracking.controllers`); a controller's colour is its place there.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pandas as pd
 from matplotlib.colors import LogNorm
 
+from slipplan.analysis.tracking import BASELINE
 from slipplan.figures.robustness import _heatmap
 from slipplan.figures.style import caption, new_figure, save
 from slipplan.model.surfaces import SURFACES
+from slipplan.tracking.controllers import CONTROLLERS, in_order, label
 
-CONTROLLER_STYLE = {  # also the order of the panels
-    "open_loop": dict(color="0.45", linestyle="--"),
-    "tvlqr": dict(color="tab:blue"),
-    "nmpc": dict(color="tab:red"),
-    "adaptive_nmpc": dict(color="tab:purple"),
-    "backstepping": dict(color="tab:green"),
-}
-KINDS = ("mass", "k_s", "c1", "eps")  # the parameter mismatches, after the nominal and the surfaces
+#: The controllers' colours, in the registry's order (then cycled).
+PALETTE = (
+    "0.45",
+    "tab:blue",
+    "tab:red",
+    "tab:purple",
+    "tab:green",
+    "tab:orange",
+    "tab:brown",
+    "tab:pink",
+    "tab:olive",
+    "tab:cyan",
+)
+#: The parameter mismatches (:meth:`slipplan.tracking.truth.Mismatch.label`), after the nominal and
+#: the surfaces.
+KINDS = ("mass", "k_s", "c1", "eps", "load split")
 
 
-def mismatch_order(label: str) -> tuple:
+def controller_style(name: str) -> dict:
+    """The line style of controller ``name``: its colour by its place in the registry, the baseline dashed."""
+    names = list(CONTROLLERS)
+    place = names.index(name) if name in CONTROLLERS else len(names)
+    style = {"color": PALETTE[place % len(PALETTE)]}
+    return {**style, "linestyle": "--"} if name == BASELINE else style
+
+
+def mismatch_order(name: str) -> tuple:
     """none, then Table 2's surfaces in its order, then each parameter's values in increasing order."""
-    if label == "none":
+    if name == "none":
         return (0, 0, 0.0)
-    if label in SURFACES:
-        return (1, list(SURFACES).index(label), 0.0)
-    kind, _, value = label.partition(" ")
-    return (2, KINDS.index(kind) if kind in KINDS else len(KINDS), float(value.lstrip("x")))
+    if name in SURFACES:
+        return (1, list(SURFACES).index(name), 0.0)
+    kind, _, value = name.rpartition(" ")
+    try:
+        number = float(value.lstrip("x"))
+    except ValueError:
+        number = math.inf
+    return (2, KINDS.index(kind) if kind in KINDS else len(KINDS), number)
 
 
 def matrix_grids(table: pd.DataFrame) -> dict[str, pd.DataFrame]:
@@ -35,9 +63,8 @@ def matrix_grids(table: pd.DataFrame) -> dict[str, pd.DataFrame]:
     clean = table[~table["noisy"]].assign(plan=table["plan_experiment"] + " (" + table["plan_surface"] + ")")
     plans = list(dict.fromkeys(clean.sort_values("plan_run_id")["plan"]))
     perturbations = sorted(dict.fromkeys(clean["perturbation"]), key=mismatch_order)
-    present = set(clean["controller"])
     grids = {}
-    for name in [c for c in CONTROLLER_STYLE if c in present] + sorted(present - set(CONTROLLER_STYLE)):
+    for name in in_order(clean["controller"]):
         sub = clean[clean["controller"] == name]
         grids[name] = sub.pivot_table(index="plan", columns="perturbation", values="position_error").reindex(
             index=plans, columns=perturbations
@@ -56,7 +83,7 @@ def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
     image = None
     unreachable = table[(~table["noisy"]) & (table["status"] == "unreachable")]
     for axis, (name, grid) in zip(ax, grids.items(), strict=True):
-        image = _heatmap(axis, grid, norm, f"{name}: terminal position error [m], no noise")
+        image = _heatmap(axis, grid, norm, f"{label(name)}: terminal position error [m], no noise")
         marked = unreachable[unreachable["controller"] == name].assign(
             plan=unreachable["plan_experiment"] + " (" + unreachable["plan_surface"] + ")"
         )
@@ -89,19 +116,18 @@ def paths_figure(
         raise ValueError(f"no noise-free cell {experiment!r} / {perturbation!r} in the tracking table")
     fig, ax = new_figure(2, 2, width=11, height=8)
     reference_drawn = False
-    order = {name: i for i, name in enumerate(CONTROLLER_STYLE)}
-    for row in sorted(cell.itertuples(), key=lambda r: order.get(r.controller, len(order))):
+    order = {name: i for i, name in enumerate(in_order(cell["controller"]))}
+    for row in sorted(cell.itertuples(), key=lambda r: order[r.controller]):
         run = trajectories[trajectories["run_id"] == row.run_id]
-        style = CONTROLLER_STYLE.get(row.controller, {})
+        style, name = controller_style(row.controller), label(row.controller)
         if not reference_drawn:
             ax[0].plot(run["x_ref"], run["y_ref"], color="k", linewidth=2.2, alpha=0.35, label="reference")
             reference_drawn = True
-        label = f"{row.controller} ({row.position_error:.2g} m)"
-        ax[0].plot(run["x"], run["y"], label=label, **style)
+        ax[0].plot(run["x"], run["y"], label=f"{name} ({row.position_error:.2g} m)", **style)
         error = np.hypot(run["x"] - run["x_ref"], run["y"] - run["y_ref"])
-        ax[1].semilogy(run["t"], np.maximum(error, 1e-9), label=row.controller, **style)
-        ax[2].step(run["t"], run["u1"], where="post", label=row.controller, **style)
-        ax[3].step(run["t"], run["u2"], where="post", label=row.controller, **style)
+        ax[1].semilogy(run["t"], np.maximum(error, 1e-9), label=name, **style)
+        ax[2].step(run["t"], run["u1"], where="post", label=name, **style)
+        ax[3].step(run["t"], run["u2"], where="post", label=name, **style)
     target = cell.iloc[0]
     ax[0].set(
         xlabel="x [m]", ylabel="y [m]", title=f"(a) paths: {experiment} on {perturbation}", aspect="equal"

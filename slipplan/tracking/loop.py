@@ -22,6 +22,7 @@ from slipplan.simulation.augmented import INTEGRAL_NAMES
 from slipplan.simulation.sampled import held_step
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.reference import SampledReference
+from slipplan.validation import require
 
 
 class LoopStatus(enum.Enum):
@@ -59,8 +60,15 @@ def measurement_noise(options: TrackingOptions, n: int, half_axle: float) -> np.
 def closed_loop(
     reference: SampledReference, controller, plant: SlipModel, options: TrackingOptions
 ) -> ClosedLoop:
-    """Drive ``plant`` from the plan's start with ``controller`` (built on ``reference``) to T."""
+    """Drive ``plant`` from the plan's start with ``controller`` (built on ``reference``) to T.
+
+    The sample period is the reference's grid, which ``options.sample_period`` must be."""
     n, ts = reference.n_samples, reference.sample_period
+    require(
+        options.sample_period == ts,
+        "tracking.sample_period",
+        f"the reference is sampled at {ts:g} s, got {options.sample_period:g}",
+    )
     p = plant.pack()
     noise = measurement_noise(options, n, p[P_HALF_AXLE])
     x = np.empty((n + 1, N_STATE))

@@ -31,9 +31,8 @@ class SampledReference:
 
     problem: PlanningProblem  # the plan's problem: the nominal model, x0, target, basis
     lam: np.ndarray  # the plan's Fourier coefficients
-    sample_period: float
     hold: str
-    t: np.ndarray  # (N + 1,) sample times, t_N = T
+    t: np.ndarray  # (N + 1,) sample times t_k = k Ts, t_N = T: the grid holds the sample period
     u: np.ndarray  # (N, 2) the held torques
     x: np.ndarray  # (N + 1, 10) the nominal states at the samples under u (the plant's integration)
     A: np.ndarray  # (N, 10, 10) d x_k+1 / d x_k along the reference
@@ -45,6 +44,11 @@ class SampledReference:
     @property
     def n_samples(self) -> int:
         return self.u.shape[0]
+
+    @property
+    def sample_period(self) -> float:
+        """Ts = t_1 (exactly the ``tracking.sample_period`` the grid was built from)."""
+        return float(self.t[1])
 
 
 def sample_count(horizon: float, sample_period: float) -> int:
@@ -146,6 +150,4 @@ def sample_plan(
         corrections += 1
     x = _plain(problem, u, sample_period, options)  # the states exactly as the plant integrates them
     e = output(x[-1], p) - problem.target
-    return SampledReference(
-        problem, lam, sample_period, hold, t, u, x, a, b, float(np.linalg.norm(e)), corrections, options
-    )
+    return SampledReference(problem, lam, hold, t, u, x, a, b, float(np.linalg.norm(e)), corrections, options)

@@ -1,4 +1,9 @@
-"""The true model of a closed loop: the nominal model with its mismatch (config keys ``truth.<field>``)."""
+"""The true model of a closed loop: the nominal model with its mismatch (config keys ``truth.<field>``).
+
+The one place a model error is applied and named: the mismatch matrix of closed-loop tracking and
+the open-loop robustness study (:mod:`slipplan.analysis.robustness`) both use :func:`true_model`
+and :meth:`Mismatch.label`.
+"""
 
 from __future__ import annotations
 
@@ -44,7 +49,8 @@ class Mismatch:
         return self == Mismatch()
 
     def label(self) -> str:
-        """A short name of the mismatch, e.g. ``mass x1.1`` or ``snow`` (``none`` when nominal)."""
+        """A short name of the mismatch (``none`` when nominal), e.g. ``snow``, ``mass x1.1``,
+        ``c1 x0.9``, ``k_s 0.9``, ``load split 0.45``, ``eps 1e-09``; the parts joined by ``, ``."""
         parts = [self.surface] if self.surface else []
         parts += [f"mass x{self.mass_factor:g}"] if self.mass_factor != 1.0 else []
         parts += [f"c1 x{self.c1_factor:g}"] if self.c1_factor != 1.0 else []

@@ -10,8 +10,10 @@ from dataclasses import dataclass
 
 from slipplan.tracking.controllers import nmpc
 
+LABEL = "adaptive_nmpc"  # as the figures and tables print it
 Controller = nmpc.Controller
 STATELESS = nmpc.STATELESS
+BOUNDS = nmpc.BOUNDS
 
 
 @dataclass(frozen=True)

@@ -23,9 +23,17 @@ import numpy as np
 
 from slipplan.model.params import P_HALF_AXLE, P_RADIUS, P_WHEEL_INERTIA
 from slipplan.tracking.reference import SampledReference
-from slipplan.validation import check
+from slipplan.validation import Interval, check_fields
 
+LABEL = "backstepping"  # as the figures and tables print it
 STATELESS = True  # control() depends on its arguments only: one Controller serves every closed loop
+#: The allowed value of each setting (config key ``controller.<field>``).
+BOUNDS = {
+    "k_x": Interval(0.0, 1e4),  # 1/s
+    "k_y": Interval(0.0, 1e4),  # 1/m^2
+    "k_theta": Interval(0.0, 1e4),  # 1/m
+    "k_wheel": Interval(0.0, 1e4),  # 1/s
+}
 
 
 @dataclass(frozen=True)
@@ -38,8 +46,7 @@ class Settings:
     k_wheel: float = 20.0  # 1/s
 
     def __post_init__(self) -> None:
-        for key in ("k_x", "k_y", "k_theta", "k_wheel"):
-            check(f"controller.{key}", getattr(self, key))
+        check_fields("controller", self, BOUNDS)
 
 
 def pose_error(reference_state: np.ndarray, x: np.ndarray, half_axle: float) -> tuple[float, float, float]:

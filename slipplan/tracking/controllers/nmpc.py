@@ -39,9 +39,21 @@ from slipplan.model.dynamics import output_matrix
 from slipplan.model.params import with_friction_and_mass
 from slipplan.simulation.sampled import held_step, predict
 from slipplan.tracking.reference import SampledReference, endpoint_jacobian
-from slipplan.validation import LIMITS, check, require
+from slipplan.validation import LIMITS, Interval, check_fields, require
 
+LABEL = "nmpc"  # as the figures and tables print it
 STATELESS = False  # it carries its coefficients from sample to sample: a new Controller per closed loop
+#: The allowed value of each setting (config key ``controller.<field>``; ``adapt`` is a bool).
+BOUNDS = {
+    "iterations": Interval(1, 100, integer=True),  # Gauss-Newton steps per sample
+    "every": Interval(1, 1e5, integer=True),  # re-plan every this many samples
+    "damping": Interval(0.0, 1e3),  # relative damping of the pseudo-inverses
+    "tracking_weight": Interval(0.0, 1.0),  # the tracking task's share of its step
+    "trust_radius": Interval(1e-3, 1e3),  # |dlambda| <= trust_radius max(|lambda|, 1)
+    "tail_samples": Interval(0, 1e5, integer=True),  # the held-torque tail
+    "max_steps": Interval(1, 1e7, integer=True),  # steps of each of its simulations
+    "adapt_gain": Interval(0.0, 1.0, lo_open=True),  # the estimator's step share
+}
 
 
 @dataclass(frozen=True)
@@ -59,17 +71,7 @@ class Settings:
     adapt_gain: float = 0.5  # the share of each estimator step taken
 
     def __post_init__(self) -> None:
-        for key in (
-            "iterations",
-            "every",
-            "damping",
-            "tracking_weight",
-            "trust_radius",
-            "tail_samples",
-            "max_steps",
-            "adapt_gain",
-        ):
-            check(f"controller.{key}", getattr(self, key))
+        check_fields("controller", self, BOUNDS)
         require(
             isinstance(self.adapt, bool), "controller.adapt", f"must be true or false, got {self.adapt!r}"
         )
@@ -120,7 +122,7 @@ class Controller:
         self.c = output_matrix(self.p)
         self.lam = reference.lam.copy()
         self.y_ref = reference.x @ self.c.T  # (N + 1, 3)
-        self.failures = 0  # predictions that failed (the coefficients are then kept)
+        self.failures = 0  # its simulations that failed (the coefficients are then kept): stored per run
         self.applied = np.zeros((reference.n_samples, 2))  # the torques returned so far
         self._hold = self.basis.mean_rows(reference.t[:-1], reference.t[1:])  # (N, 2p + 1)
         self.held: np.ndarray | None = None  # (remaining, 2): the tail's held torques, once in the tail
@@ -129,7 +131,6 @@ class Controller:
         # fallback (a simulation that fails is skipped: the coefficients are kept, ``failures`` counts it)
         self.options = dataclasses.replace(reference.options, max_steps=settings.max_steps, fallback=None)
         self._p_nominal = self.p
-        self.friction_scale = 1.0  # kappa: the prediction model's mu(s) is kappa times the nominal's
         self.estimate = np.ones(2)  # (kappa, the mass factor) of the prediction model
         s = self.nominal.surface  # kappa c1 and kappa c3 stay inside the limits of a surface
         largest = 0.99 * min(
@@ -171,7 +172,6 @@ class Controller:
         )
         step = np.clip(step, -ADAPT_MAX_STEP * theta, ADAPT_MAX_STEP * theta)
         self.estimate = np.clip(theta + step, ESTIMATE_RANGE[0], self.estimate_max)
-        self.friction_scale = float(self.estimate[0])
         self.p = self._adapted(self.estimate)  # self.model stays the nominal: p is what the kernels read
 
     def replan(self, j: int, x_measured: np.ndarray) -> None:

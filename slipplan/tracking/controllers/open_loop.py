@@ -8,7 +8,9 @@ import numpy as np
 
 from slipplan.tracking.reference import SampledReference
 
+LABEL = "open_loop"  # as the figures and tables print it
 STATELESS = True  # control() depends on its arguments only: one Controller serves every closed loop
+BOUNDS: dict = {}  # no settings
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from slipplan.tracking.reference import SampledReference
-from slipplan.validation import check
+from slipplan.validation import Interval, check_fields
 
+LABEL = "tvlqr"  # as the figures and tables print it
 STATELESS = True  # control() depends on its arguments only: one Controller serves every closed loop
+#: The allowed value of each setting (config key ``controller.<field>``).
+BOUNDS = {
+    "q_position": Interval(0.0, 1e12),
+    "q_heading": Interval(0.0, 1e12),
+    "q_velocity": Interval(0.0, 1e12),
+    "q_wheel_speed": Interval(0.0, 1e12),
+    "r": Interval(0.0, 1e12, lo_open=True),
+    "terminal_factor": Interval(0.0, 1e12),
+}
 
 
 @dataclass(frozen=True)
@@ -34,8 +44,7 @@ class Settings:
     terminal_factor: float = 100.0
 
     def __post_init__(self) -> None:
-        for key in ("q_position", "q_heading", "q_velocity", "q_wheel_speed", "r", "terminal_factor"):
-            check(f"controller.{key}", getattr(self, key))
+        check_fields("controller", self, BOUNDS)
 
     def weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Q, R and Q_T."""
