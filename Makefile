@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install reproduce test test-slurm lint bench clean clean-cache
+.PHONY: install reproduce test test-e2e test-slurm lint bench clean clean-cache
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,8 +29,13 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
+# The fast suite: unit, property and in-process tests and one small workflow (docs/development.md).
 test: $(STAMP) lint
 	$(BIN)/python -m pytest -q
+
+# The long suite: whole workflows, kill and resume, damage, command lines, the exhaustive grids.
+test-e2e: $(STAMP)
+	$(BIN)/python -m pytest -q -m '(e2e or slow) and not smoke and not slurm'
 
 # The study on a real local SLURM cluster (as root): scripts/slurm/{up,down,test}.sh
 test-slurm: $(STAMP)

@@ -1,23 +1,60 @@
 import functools
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from slipplan.app.compose import experiment_spec
-from slipplan.app.workflow import sweep_experiments
+from slipplan.app.compose import CONF_DIR, experiment_spec
 from slipplan.model.dynamics import output, output_matrix
 from slipplan.model.params import SlipModel
 from slipplan.model.surfaces import SURFACES
 from slipplan.simulation.simulate import IntegratorOptions, simulate
 
 ALL_SURFACES = tuple(SURFACES)
-PAPER_EXPERIMENTS = tuple(sweep_experiments("paper"))  # the twelve runs of the paper, as configured
+#: The twelve runs of the paper: conf/experiment/'s presets, read from the folder (nothing is composed
+#: at collection; test_config checks that the paper sweep runs each of them once).
+PAPER_EXPERIMENTS = tuple(sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml")))
+REPO = Path(__file__).resolve().parent.parent
+#: What a copy of the workflow needs beside its Snakefile: the default profile, the rule environment,
+#: the report captions and the figure code (the figure rules track the figure code beside the Snakefile).
+WORKFLOW_FILES = ("Snakefile", "profiles/default", "envs", "report", "slipplan/figures")
 
 
 @functools.cache
 def paper_spec(name: str, *overrides: str):
     """The composed config of the paper's run ``name`` (cached: a compose takes ~0.3 s)."""
     return experiment_spec(name, *overrides)
+
+
+@pytest.fixture(scope="session")
+def fig3():
+    """Fig. 3's planning problem (composed on first use)."""
+    return paper_problem("fig3")[0]
+
+
+@pytest.fixture(scope="session")
+def fig3_options():
+    """Fig. 3's planner options under the stop rule 'first'."""
+    return paper_problem("fig3")[1]
+
+
+def copy_workflow(work: Path) -> Path:
+    """A runnable copy of the workflow in ``work`` (see :data:`WORKFLOW_FILES`)."""
+    for name in WORKFLOW_FILES:
+        source, target = REPO / name, work / name
+        if source.is_dir():
+            shutil.copytree(source, target, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(source, target)
+    return work
+
+
+@pytest.fixture
+def workflow_dir(tmp_path) -> Path:
+    """An empty workflow copy in the test's own directory."""
+    return copy_workflow(tmp_path)
 
 
 def paper_problem(name: str, *overrides: str):

@@ -18,6 +18,7 @@ def slipplan(*args, tool="slipplan"):
     return subprocess.run([str(BIN / tool), *args], capture_output=True, text=True)
 
 
+@pytest.mark.e2e
 @pytest.mark.parametrize("override", ["surface=null", "=3", "surface=gravel", "planner.decay=[0,0]"])
 def test_a_bad_command_line_ends_in_one_config_error_line_and_exit_2(override, tmp_path):
     res = slipplan(override, f"output_root={tmp_path}")
@@ -31,12 +32,14 @@ def test_a_bad_command_line_ends_in_one_config_error_line_and_exit_2(override, t
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.e2e
 def test_a_multirun_validates_every_job_before_the_first_starts(tmp_path):
     res = slipplan("-m", "surface=snow,ice", "basis.order=2,30", f"output_root={tmp_path}")
     assert res.returncode == 2 and "basis.order" in res.stderr
     assert not any(tmp_path.iterdir())  # the three valid jobs did not run either
 
 
+@pytest.mark.e2e
 def test_an_unwritable_output_root_ends_before_planning_in_one_line_naming_it(tmp_path):
     blocker = tmp_path / "a-file"
     blocker.write_text("not a directory")
@@ -68,6 +71,7 @@ def test_a_full_disk_ends_in_one_line_naming_the_run_and_leaves_no_summary(tmp_p
     assert not (tmp_path / spec.run_id / "summary.parquet").exists()
 
 
+@pytest.mark.e2e
 def test_slipplan_batch_skips_a_stored_sound_run_and_redoes_a_damaged_one(tmp_path):
     args = ["--sweep", "ci", "--indices", "0", "--output-root", str(tmp_path)]
     first = slipplan(*args, tool="slipplan-batch")
@@ -80,6 +84,7 @@ def test_slipplan_batch_skips_a_stored_sound_run_and_redoes_a_damaged_one(tmp_pa
     assert "skipped" not in redo.stderr and pq.read_metadata(run_dir / "iterations.parquet").num_rows > 0
 
 
+@pytest.mark.e2e
 def test_slipplan_batch_refuses_runs_whose_configs_changed_since_the_workflow_listed_them(tmp_path):
     run_id = sweep_index("ci")[0]["run_id"]
     args = ["--sweep", "ci", "--indices", "0", "--expect", run_id + "x", "--output-root", str(tmp_path)]
@@ -87,6 +92,7 @@ def test_slipplan_batch_refuses_runs_whose_configs_changed_since_the_workflow_li
     assert res.returncode == 1 and "no longer resolve to" in res.stderr and not any(tmp_path.iterdir())
 
 
+@pytest.mark.e2e
 def test_a_multirun_ends_with_one_summary_of_its_runs_in_its_own_root(tmp_path):
     res = slipplan(
         "-m", "experiment=fig3,fig4", "planner.max_iter=1", "n_output=11", f"output_root={tmp_path}"

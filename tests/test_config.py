@@ -7,11 +7,8 @@ from omegaconf.errors import ValidationError
 
 from slipplan.app.compose import CONF_DIR, compose_run
 from slipplan.app.config import ConfigError, run_id, to_run_spec
-from slipplan.app.workflow import sweep_overrides
+from slipplan.app.workflow import sweep_experiments, sweep_overrides
 from tests.conftest import PAPER_EXPERIMENTS
-
-EXPERIMENTS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
-
 
 L = 0.163  # the Pioneer 2DX's half axle (Sect. 4)
 FIG, TASK = (0.0, 0.0, np.pi / 2, 0.0, 1e-6, 1e-6), (0.0, 0.0, np.pi / 4, 0.0, 1e-4, 1e-4)  # pose, w_dot2..3
@@ -37,10 +34,10 @@ PAPER = {
 
 
 def test_there_is_one_preset_per_paper_run_and_the_paper_sweep_runs_each_once():
-    assert EXPERIMENTS == sorted(PAPER) == sorted(PAPER_EXPERIMENTS)
+    assert sorted(PAPER) == sorted(sweep_experiments("paper")) == list(PAPER_EXPERIMENTS)
 
 
-@pytest.mark.parametrize("name", EXPERIMENTS)
+@pytest.mark.parametrize("name", PAPER_EXPERIMENTS)
 def test_every_experiment_composes_into_the_run_the_paper_prints(name):
     surface, objective, start, target, horizon, order, lam0, decay, rule = PAPER[name]
     spec = to_run_spec(compose_run([f"experiment={name}"]))
@@ -134,14 +131,22 @@ def test_an_objective_brings_its_papers_decay_rate_unless_one_is_given(objective
     assert spec.options.decay == (0.4, 0.2)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("sweep", ["study", "paper", "optimum"])
-def test_composing_a_sweep_once_gives_every_run_the_config_of_its_own_compose(sweep):
-    """compose_runs (one compose per group option) against compose_run (Hydra, run by run), on every run."""
+@pytest.mark.parametrize(
+    "sweep, every",
+    [("paper", 1), ("optimum", 1), ("study", 11), pytest.param("study", 1, marks=pytest.mark.slow)],
+    ids=["paper", "optimum", "study-every-11th", "study-all"],
+)
+def test_composing_a_sweep_once_gives_every_run_the_config_of_its_own_compose(sweep, every):
+    """compose_runs (one compose per group option) against compose_run (Hydra, run by run).
+
+    Every 11th run of the 504-run study still has every option of every axis (asserted); the whole
+    study is in the long suite.
+    """
     from slipplan.app.compose import compose_runs
     from slipplan.app.config import run_config
 
-    runs = sweep_overrides(sweep)
+    runs = sweep_overrides(sweep)[::every]
+    assert set().union(*map(set, runs)) == set().union(*map(set, sweep_overrides(sweep)))  # every option
     for overrides, cfg in zip(runs, compose_runs(runs), strict=True):
         assert run_config(cfg) == run_config(compose_run(overrides)), overrides
 

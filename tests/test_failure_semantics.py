@@ -156,6 +156,7 @@ def test_an_error_names_its_own_key_not_a_neighbour(override, key):
         (["-m", "surface=snow,ice", "planner.tol=2"], ["planner.tol"]),
     ],
 )
+@pytest.mark.e2e
 def test_every_config_error_exits_2_with_one_line_and_no_traceback(tmp_path, args, words):
     res = subprocess.run(
         [BIN / "slipplan", *args, f"output_root={tmp_path}"], capture_output=True, text=True, timeout=120
@@ -173,7 +174,6 @@ def test_a_multirun_validates_every_job_before_the_first_runs():
 
 # --- simulate and plan: typed statuses within budget, never an exception ------------------------
 
-FIG3 = paper_problem("fig3")[0]
 FAST = IntegratorOptions(max_simulation_s=None, max_steps=20_000)  # a step budget, no clock
 
 
@@ -200,17 +200,17 @@ def test_simulate_ends_with_a_typed_status_within_its_budget(scale, noise, speed
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
-def test_a_non_finite_lambda_or_start_is_an_input_error_not_an_integrator_crash(bad):
-    lam = FIG3.lambda0.copy()
+def test_a_non_finite_lambda_or_start_is_an_input_error_not_an_integrator_crash(fig3, bad):
+    lam = fig3.lambda0.copy()
     lam[3] = bad
     with pytest.raises(InvalidValue, match="lambda"):
-        simulate(FIG3.model, FIG3.basis, lam, FIG3.x0)
-    x0 = FIG3.x0.copy()
+        simulate(fig3.model, fig3.basis, lam, fig3.x0)
+    x0 = fig3.x0.copy()
     x0[6] = bad
     with pytest.raises(InvalidValue, match="x0"):
-        simulate(FIG3.model, FIG3.basis, FIG3.lambda0, x0)
+        simulate(fig3.model, fig3.basis, fig3.lambda0, x0)
     with pytest.raises(InvalidValue, match="scenario.target"):
-        PlanningProblem(FIG3.model, FIG3.x0, np.array([bad, 0, 0]), FIG3.basis, FIG3.lambda0)
+        PlanningProblem(fig3.model, fig3.x0, np.array([bad, 0, 0]), fig3.basis, fig3.lambda0)
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -295,9 +295,9 @@ def test_dense_simulations_near_lambda0_never_raise_in_switch_location():
     assert n_switches > 0
 
 
-def test_the_radau_fallback_ends_at_its_time_budget():
+def test_the_radau_fallback_ends_at_its_time_budget(fig3):
     """An already expired deadline: Radau checks it at its first right-hand side."""
-    res = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, method="Radau",
+    res = simulate(fig3.model, fig3.basis, fig3.lambda0, fig3.x0, method="Radau",
                    options=IntegratorOptions(fallback=None), deadline=time.perf_counter())  # fmt: skip
     assert res.status is SimulationStatus.time_limit and "max_simulation_s" in res.message
     assert res.n_rhs == 0 and res.x.shape[0] == 1

@@ -1,7 +1,5 @@
 """Every figure draws what the stored Parquet results hold, and writes its PNG and PDF."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,23 +8,20 @@ import pytest
 
 import slipplan.figures.paper
 import slipplan.figures.study
+from slipplan.app.store import write_run
 from slipplan.figures.paper import FIGURE_RUNS, draw
 from slipplan.figures.study import study_figure
-
-BIN = Path(sys.executable).parent
+from slipplan.planning import plan
+from tests.conftest import paper_spec
 
 
 @pytest.fixture(scope="module")
 def stored_run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("figure_runs")
-    res = subprocess.run(
-        [str(BIN / "slipplan"), "experiment=table3_2a", "n_output=101", f"output_root={root}"],
-        capture_output=True,
-        text=True,
+    """`slipplan experiment=table3_2a n_output=101`, planned and stored in-process."""
+    spec = paper_spec("table3_2a", "n_output=101")
+    return write_run(
+        spec, plan(spec.problem, spec.options, n_output=spec.n_output), tmp_path_factory.mktemp("runs")
     )
-    assert res.returncode == 0, res.stderr
-    (run_dir,) = root.iterdir()
-    return run_dir
 
 
 def drawn_figure(monkeypatch, module):

@@ -15,7 +15,6 @@ from slipplan.simulation.integrators import METHODS, bdf, bdf_newton
 from slipplan.simulation.simulate import IntegratorOptions, SimulationStatus, simulate
 from tests.conftest import paper_problem
 
-FIG3, FIG3_OPTIONS = paper_problem("fig3")
 REFERENCE = IntegratorOptions(integrator="Radau", rtol=1e-10, atol=1e-12, max_simulation_s=None)  # no clock
 
 
@@ -60,15 +59,15 @@ def test_the_newton_update_solves_with_i_minus_c_a_in_every_block(seed, c, log_s
 
 
 @pytest.mark.parametrize("max_order", [1, 2, 3])
-def test_the_bdf_observed_order_of_convergence_is_its_order(max_order):
+def test_the_bdf_observed_order_of_convergence_is_its_order(fig3, max_order):
     """Error against steps on a smooth stretch of the Fig. 3 motion (t = 1..4 s, no switch): slope -k."""
-    dense = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, n_output=41, sensitivity=False)
+    dense = simulate(fig3.model, fig3.basis, fig3.lambda0, fig3.x0, n_output=41, sensitivity=False)
     j = np.searchsorted(dense.t, 1.0)
     assert not [s for s in dense.switches if s.time > dense.t[j]]
     z0 = np.zeros(augmented_size(0))
     z0[:10] = dense.x[j]
-    t_out = np.array([dense.t[j], FIG3.basis.horizon])
-    model = (FIG3.model.pack(), FIG3.lambda0, FIG3.basis.order, FIG3.basis.omega, 0)
+    t_out = np.array([dense.t[j], fig3.basis.horizon])
+    model = (fig3.model.pack(), fig3.lambda0, fig3.basis.order, fig3.basis.omega, 0)
 
     def run(rtol, k):
         z, code, steps, _, _ = bdf._integrate(
@@ -86,12 +85,12 @@ def test_the_bdf_observed_order_of_convergence_is_its_order(max_order):
     assert abs(slope + max_order) < 0.25
 
 
-def test_the_compiled_bdf_converges_to_radau_as_rtol_tightens():
+def test_the_compiled_bdf_converges_to_radau_as_rtol_tightens(fig3):
     """x(T) and J(T) of the BDF path approach Radau at rtol 1e-10, and agree with it to 1e-6 there."""
-    ref = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=REFERENCE)
+    ref = simulate(fig3.model, fig3.basis, fig3.lambda0, fig3.x0, options=REFERENCE)
     errors = []
     for rtol in (1e-8, 1e-10):
-        new = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=bdf_options(rtol))
+        new = simulate(fig3.model, fig3.basis, fig3.lambda0, fig3.x0, options=bdf_options(rtol))
         assert new.success and new.method == "BDF"
         errors.append((relative(new.x_final, ref.x_final), relative(new.jacobian, ref.jacobian)))
         integrals = [new.integrals[k] for k in ref.integrals]
@@ -100,55 +99,55 @@ def test_the_compiled_bdf_converges_to_radau_as_rtol_tightens():
     assert max(errors[1]) < 1e-6
 
 
-def test_the_compiled_bdf_agrees_with_lsoda_at_the_default_rtol_on_fig3():
+def test_the_compiled_bdf_agrees_with_lsoda_at_the_default_rtol_on_fig3(fig3):
     lsoda = simulate(
-        FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=IntegratorOptions(integrator="LSODA")
+        fig3.model, fig3.basis, fig3.lambda0, fig3.x0, options=IntegratorOptions(integrator="LSODA")
     )
     assert lsoda.method == "LSODA"
-    new = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=bdf_options())
+    new = simulate(fig3.model, fig3.basis, fig3.lambda0, fig3.x0, options=bdf_options())
     assert relative(new.x_final, lsoda.x_final) < 1e-6
     assert relative(new.jacobian, lsoda.jacobian) < 1e-6
 
 
 @pytest.mark.parametrize("surface", ["asphalt_dry", "snow"])
-def test_the_bdf_dense_path_locates_the_switches_of_radau_events_to_1e_7_s_at_rtol_1e_10(surface):
+def test_the_bdf_dense_path_locates_the_switches_of_radau_events_to_1e_7_s_at_rtol_1e_10(fig3, surface):
     """At the default rtol they are 2e-6 s apart on the slow crossing at t = 3.68 s (asphalt), and on
     snow BDF sees wheel 2 drive in (0, 0.2 us), where v_R = 5e-10 m/s is below the state's atol."""
     model = SlipModel(surface=SURFACES[surface])
-    lam = FIG3.lambda0 + np.array([0.1, 0.05, 0.0, 0.02, 0.0, -0.1, 0.0, 0.05, 0.0, 0.0])
+    lam = fig3.lambda0 + np.array([0.1, 0.05, 0.0, 0.02, 0.0, -0.1, 0.0, 0.05, 0.0, 0.0])
     grid = {"n_output": 201, "sensitivity": False}
-    new = simulate(model, FIG3.basis, lam, FIG3.x0, **grid, options=bdf_options(1e-10))
-    events = simulate(model, FIG3.basis, lam, FIG3.x0, **grid, options=REFERENCE)  # Radau: by events
+    new = simulate(model, fig3.basis, lam, fig3.x0, **grid, options=bdf_options(1e-10))
+    events = simulate(model, fig3.basis, lam, fig3.x0, **grid, options=REFERENCE)  # Radau: by events
     assert new.success and new.switches
     assert [(s.wheel, s.mode) for s in new.switches] == [(s.wheel, s.mode) for s in events.switches]
     np.testing.assert_allclose([s.time for s in new.switches], [s.time for s in events.switches], atol=1e-7)
 
 
-def test_the_bdf_path_ends_at_its_step_budget_with_a_status():
-    res = simulate(FIG3.model, FIG3.basis, FIG3.lambda0, FIG3.x0, options=bdf_options(max_steps=20))
+def test_the_bdf_path_ends_at_its_step_budget_with_a_status(fig3):
+    res = simulate(fig3.model, fig3.basis, fig3.lambda0, fig3.x0, options=bdf_options(max_steps=20))
     assert res.status is SimulationStatus.work_limit and res.message.startswith("BDF:")
     assert res.jacobian is None
 
 
 @pytest.mark.parametrize("method", ["BDF", "LSODA"])
-def test_planning_fig3_converges_with_either_backend(method):
+def test_planning_fig3_converges_with_either_backend(fig3_options, fig3, method):
     options = dataclasses.replace(
-        FIG3_OPTIONS, simulation=dataclasses.replace(FIG3_OPTIONS.simulation, integrator=method)
+        fig3_options, simulation=dataclasses.replace(fig3_options.simulation, integrator=method)
     )
-    result = plan(FIG3, options)
+    result = plan(fig3, options)
     assert result.status.name == "converged" and result.n_fallbacks == 0
 
 
 @pytest.fixture(scope="module")
-def surface_cases():
+def surface_cases(fig3_options, fig3):
     """(surface, lambda) pairs: each paper figure's lambda0 and final lambda, and the Fig. 3 task on ice."""
     cases = []
     for name in ("fig3", "fig4", "fig5", "fig6"):
         problem, options = paper_problem(name)
         cases.append((name, problem, problem.lambda0))
         cases.append((name, problem, plan(problem, options).lam))
-    ice = dataclasses.replace(FIG3, model=SlipModel(surface=SURFACES["ice"]))
-    robust = dataclasses.replace(FIG3_OPTIONS, method="robust")
+    ice = dataclasses.replace(fig3, model=SlipModel(surface=SURFACES["ice"]))
+    robust = dataclasses.replace(fig3_options, method="robust")
     cases += [("ice", ice, ice.lambda0), ("ice", ice, plan(ice, robust).lam)]
     return cases
 

@@ -12,6 +12,7 @@ from slipplan.app.integrity import read_provenance
 from slipplan.app.store import ITERATION_COLUMNS, TRAJECTORY_COLUMNS
 
 BIN = Path(sys.executable).parent
+pytestmark = pytest.mark.e2e  # the slipplan command in a subprocess
 QUICK = ["experiment=table3_2b", "n_output=101"]
 SUMMARY_COLUMNS = (
     "run_id experiment surface scenario objective stop_rule fourier_order decay0 decay1 T x0 y_target "

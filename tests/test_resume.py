@@ -1,8 +1,9 @@
 """Re-running the same command resumes any stop: a kill, Ctrl-C, or a damaged, truncated or deleted file.
 
-Each test runs a small real workflow (two paper runs and a four-run study in two chunks) in a
+Each test takes a small real workflow (two paper runs and a four-run study in two chunks) in a
 temporary directory, stops or harms it, re-runs the very same command, and compares every stored
-value with an uninterrupted run's.
+value with an uninterrupted run's.  The uninterrupted run is made once per pytest run; a damage
+case starts from a copy of it.
 """
 
 import os
@@ -17,7 +18,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-REPO = Path(__file__).resolve().parent.parent
+from tests.conftest import copy_workflow
+
 SNAKEMAKE = Path(sys.executable).parent / "snakemake"
 TARGETS = ["study", "results/summary.parquet"]
 CONFIG = [
@@ -28,16 +30,7 @@ CONFIG = [
     "paper_jobs=1",
 ]  # one job: two runs
 WALL = ["wall_s", "max_simulation_s"]
-pytestmark = pytest.mark.slow
-
-
-def workflow_dir(tmp_path: Path) -> Path:
-    """A copy of the Snakefile, its default profile and the figure code (the rules track it), in tmp_path."""
-    shutil.copy(REPO / "Snakefile", tmp_path / "Snakefile")
-    shutil.copytree(REPO / "profiles" / "default", tmp_path / "profiles" / "default")
-    shutil.copytree(REPO / "slipplan" / "figures", tmp_path / "slipplan" / "figures")
-    shutil.copytree(REPO / "envs", tmp_path / "envs")
-    return tmp_path
+pytestmark = pytest.mark.e2e
 
 
 def command(work: Path) -> list[str]:
@@ -66,12 +59,25 @@ def assert_same_values(work: Path, reference: dict) -> None:
         pd.testing.assert_frame_equal(mine[name], frame, check_exact=True, obj=name)
 
 
-@pytest.fixture(scope="module")
-def clean(tmp_path_factory):
-    work = workflow_dir(tmp_path_factory.mktemp("clean"))
+@pytest.fixture(scope="session")
+def clean_workflow(tmp_path_factory) -> Path:
+    """The workflow run once, uninterrupted (not to be changed: copy it with :func:`finished_copy`)."""
+    work = copy_workflow(tmp_path_factory.mktemp("clean"))
     res = run(work)
     assert res.returncode == 0, res.stdout + res.stderr
-    return values(work)
+    return work
+
+
+@pytest.fixture(scope="session")
+def clean(clean_workflow):
+    return values(clean_workflow)
+
+
+def finished_copy(clean_workflow: Path, tmp_path: Path) -> Path:
+    """A copy of the finished workflow, its files' times and Snakemake's records included."""
+    work = tmp_path / "work"
+    shutil.copytree(clean_workflow, work, symlinks=True)
+    return work
 
 
 def stop_midway(work: Path, sig: int) -> None:
@@ -87,8 +93,8 @@ def stop_midway(work: Path, sig: int) -> None:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
-def test_rerunning_the_same_command_after_a_stop_completes_with_the_same_values(tmp_path, clean, sig):
-    work = workflow_dir(tmp_path)
+def test_rerunning_the_same_command_after_a_stop_completes_with_the_same_values(workflow_dir, clean, sig):
+    work = workflow_dir
     stop_midway(work, sig)
     res = run(work)
     assert res.returncode == 0, res.stdout + res.stderr
@@ -126,9 +132,10 @@ DAMAGE = {
 
 
 @pytest.mark.parametrize("harm", list(DAMAGE))
-def test_a_damaged_file_is_found_and_redone_by_rerunning_the_same_command(tmp_path, clean, harm):
-    work = workflow_dir(tmp_path)
-    assert run(work).returncode == 0
+def test_a_damaged_file_is_found_and_redone_by_rerunning_the_same_command(
+    tmp_path, clean_workflow, clean, harm
+):
+    work = finished_copy(clean_workflow, tmp_path)
     DAMAGE[harm](work)
     res = run(work)
     assert res.returncode == 0, res.stdout + res.stderr
@@ -136,9 +143,8 @@ def test_a_damaged_file_is_found_and_redone_by_rerunning_the_same_command(tmp_pa
     assert_same_values(work, clean)
 
 
-def test_only_the_damaged_run_of_a_job_is_planned_again(tmp_path, clean):
-    work = workflow_dir(tmp_path)
-    assert run(work).returncode == 0
+def test_only_the_damaged_run_of_a_job_is_planned_again(tmp_path, clean_workflow, clean):
+    work = finished_copy(clean_workflow, tmp_path)
     runs = sorted(work.glob("results/runs/*/"))
     os.truncate(runs[0] / "trajectory.parquet", 3000)
     kept = {r: (r / "summary.parquet").read_bytes() for r in runs[1:]}
@@ -149,8 +155,8 @@ def test_only_the_damaged_run_of_a_job_is_planned_again(tmp_path, clean):
     assert_same_values(work, clean)
 
 
-def test_a_studys_values_do_not_depend_on_its_number_of_chunks(tmp_path, clean):
-    work = workflow_dir(tmp_path)
+def test_a_studys_values_do_not_depend_on_its_number_of_chunks(workflow_dir, clean):
+    work = workflow_dir
     one_chunk = [c if not c.startswith("study_chunks=") else "study_chunks=1" for c in command(work)]
     res = subprocess.run(one_chunk, cwd=work, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr

@@ -1,6 +1,5 @@
 """The Snakefile: the full DAG, a small real workflow, resume, figure rules on Parquet only."""
 
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -9,9 +8,10 @@ import pytest
 
 from slipplan.app.workflow import sweep_index
 from slipplan.figures.paper import FIGURE_RUNS
+from tests.conftest import REPO, copy_workflow
 
-REPO = Path(__file__).resolve().parent.parent
 SNAKEMAKE = Path(sys.executable).parent / "snakemake"
+pytestmark = pytest.mark.e2e
 
 
 def snakemake(*args, cwd, snakefile=REPO / "Snakefile"):
@@ -27,7 +27,7 @@ def test_dry_run_of_the_full_dag_lists_the_twelve_runs_and_every_figure(tmp_path
         assert f"results/runs/{run['run_id']}/summary.parquet" in out
     for figure in FIGURE_RUNS:
         assert f"paper_figures/{figure}.png" in out and f"paper_figures/{figure}.pdf" in out
-        assert f"rule figure_{figure}:" in out
+    assert "rule paper_figures:" in out  # every figure in one job
     for product in ("results/summary.parquet", "results/table3.md", "results/table3.csv"):
         assert product in out
 
@@ -41,17 +41,14 @@ def test_lint_reports_nothing(tmp_path):
 def small_workflow(tmp_path_factory):
     """The two-run `ci` sweep with Table-free targets, from a copy of the Snakefile and the figure
     code (the figure rules track the figure code beside the Snakefile), in a temporary directory."""
-    work = tmp_path_factory.mktemp("workflow")
-    shutil.copy(REPO / "Snakefile", work / "Snakefile")
-    shutil.copytree(REPO / "profiles" / "default", work / "profiles" / "default")
-    shutil.copytree(REPO / "slipplan" / "figures", work / "slipplan" / "figures")
-    shutil.copytree(REPO / "envs", work / "envs")
+    work = copy_workflow(tmp_path_factory.mktemp("workflow"))
     targets = ["results/summary.parquet", "paper_figures/fig10.png"]
     res = snakemake("--config", "sweep=ci", "--", *targets, cwd=work, snakefile=work / "Snakefile")
     assert res.returncode == 0, res.stdout + res.stderr
     return work, targets
 
 
+@pytest.mark.smoke
 def test_a_small_real_workflow_completes(small_workflow):
     work, _ = small_workflow
     import pandas as pd
@@ -74,7 +71,7 @@ def test_changed_figure_code_redraws_figures_without_re_solving(small_workflow):
     code.write_text(code.read_text() + "\n# a change of the figure code\n")
     res = snakemake("-n", "--config", "sweep=ci", "--", *targets, cwd=work, snakefile=work / "Snakefile")
     out = res.stdout + res.stderr
-    assert res.returncode == 0 and "rule figure_fig10" in out
+    assert res.returncode == 0 and "rule paper_figures" in out
     assert "paper_runs" not in out and "rule summary" not in out
 
 
@@ -89,7 +86,7 @@ def test_a_lost_run_recomputes_only_its_job(small_workflow):
     assert res.returncode == 0
     run_jobs = {line.split()[0] for line in out.splitlines() if line.startswith("paper_runs_")}
     assert len(run_jobs) == 1, out  # one of the two run jobs (a dry run prints its job table twice)
-    assert "rule summary:" in out and "rule figure_fig10:" in out
+    assert "rule summary:" in out and "rule paper_figures:" in out
 
 
 SMALL_MATRIX = (
