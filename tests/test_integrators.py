@@ -152,7 +152,7 @@ def surface_cases(fig3_options, fig3):
     return cases
 
 
-@pytest.mark.parametrize("reference", ["LSODA", "Radau"])
+@pytest.mark.parametrize("reference", ["LSODA", pytest.param("Radau", marks=pytest.mark.slow)])
 def test_the_bdf_path_agrees_with_tight_lsoda_and_radau_to_1e_6_on_every_surface(reference, surface_cases):
     """x(T), J(T) and the four integrals at the default rtol, against rtol 1e-10 (lambda0, final lambda)."""
     tight = IntegratorOptions(integrator=reference, rtol=1e-10, atol=1e-12, max_simulation_s=None)

@@ -127,24 +127,12 @@ def test_the_robust_trust_region_lets_it_reach_an_ice_target_that_its_undamped_f
     assert max(steps) <= spec.options.trust_radius * max(np.linalg.norm(res.lam), 10.0)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
-@given(
-    method=st.sampled_from(sorted(METHODS)),
-    integrator=st.sampled_from(sorted(INTEGRATORS)),
-    order=st.sampled_from([0, 1, 5, 20]),
-    horizon=st.sampled_from([0.5, 4.0, 60.0, LIMITS["scenario.T"].hi]),
-    speed=st.sampled_from([0.0, 0.5, -2.0]),
-    objective=st.sampled_from(["energy", "slip"]),
-)
-def test_plan_ends_with_a_status_for_every_method_integrator_order_horizon_and_start_speed(
-    method, integrator, order, horizon, speed, objective
-):
+def plan_ends_with_a_status(method, integrator, order, horizon, speed, objective):
     overrides = [f"planner.method={method}", f"planner.integrator={integrator}", f"basis.order={order}",
                  f"scenario.T={horizon}", f"scenario.start_velocity=[{speed},0,0,{speed},{speed}]",
                  f"objective={objective}", "planner.max_iter=3", "planner.secondary_max_iter=2",
                  "planner.optimizer_max_iter=3", "planner.max_steps=3000", "planner.fallback=none",
                  "n_output=11"]  # fmt: skip
-    assume(integrator != "Radau" or order <= 5)  # Radau solves the whole 10(s+1)-state system densely
     spec = to_run_spec(compose_run(overrides))
     res = plan(spec.problem, spec.options, n_output=spec.n_output)
     assert isinstance(res.status, Status) and res.message
@@ -152,3 +140,32 @@ def test_plan_ends_with_a_status_for_every_method_integrator_order_horizon_and_s
     if res.converged:
         assert res.final_error < spec.options.tol
     assert math.isfinite(res.final_error) or res.status in (Status.integrator_failure, Status.time_limit)
+
+
+PLAN_GRID = dict(
+    method=st.sampled_from(sorted(METHODS)),
+    order=st.sampled_from([0, 1, 5, 20]),
+    horizon=st.sampled_from([0.5, 4.0, 60.0, LIMITS["scenario.T"].hi]),
+    speed=st.sampled_from([0.0, 0.5, -2.0]),
+    objective=st.sampled_from(["energy", "slip"]),
+)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+@given(integrator=st.sampled_from(sorted(set(INTEGRATORS) - {"Radau"})), **PLAN_GRID)
+def test_plan_ends_with_a_status_for_every_method_integrator_order_horizon_and_start_speed(
+    method, integrator, order, horizon, speed, objective
+):
+    """The compiled BDF and LSODA; Radau (up to a minute a plan here: it solves the whole
+    10(s+1)-state system densely, in Python) is in the long suite, below."""
+    plan_ends_with_a_status(method, integrator, order, horizon, speed, objective)
+
+
+@pytest.mark.slow
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+@given(integrator=st.just("Radau"), **PLAN_GRID)
+def test_plan_with_radau_ends_with_a_status_for_every_method_order_horizon_and_start_speed(
+    method, integrator, order, horizon, speed, objective
+):
+    assume(order <= 5)  # Radau solves the whole 10(s+1)-state system densely
+    plan_ends_with_a_status(method, integrator, order, horizon, speed, objective)

@@ -39,8 +39,11 @@ def compose_runs(override_lists: list[list[str]]) -> list[DictConfig]:
     return [compose_one(overrides) for overrides in override_lists]
 
 
+@functools.cache
 def composer():
     """A function overrides -> config like :func:`compose_run`, composing each group option once.
+
+    One per process: conf/ does not change while it runs, so every compose is kept.
 
     Choices of a leaf group (one whose options are a section of their own, with no defaults list:
     ``surface``, ``robot``, ``scenario``, ``objective``, ``basis``) are composed one at a time in
