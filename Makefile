@@ -13,7 +13,7 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/pip install --quiet --quiet --upgrade pip
 	$(BIN)/pip install --quiet --quiet -r requirements.lock
 	$(BIN)/pip install --quiet --quiet --no-deps -e .
-	$(BIN)/python -m slipplan.app.demo  # compiles the numba kernels into their on-disk cache (~20 s, once)
+	$(BIN)/python -m slipplan.app.demo  # compiles the numba kernels into their on-disk cache, once (docs/performance.md)
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -42,8 +42,10 @@ test-slurm: $(STAMP)
 	$(BIN)/pip install --quiet --quiet -r requirements-slurm.lock
 	PYTHON=$(BIN)/python bash scripts/slurm/test.sh
 
+# The figures go to docs/measured.json and the table of docs/performance.md (scripts/measured.py).
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
+	$(BIN)/python scripts/measured.py bench benchmarks/results.json
 
 clean:
 	rm -rf results logs .snakemake paper_figures/*.png paper_figures/*.pdf

@@ -1,7 +1,8 @@
 """Benchmarks of slipplan (``make bench``): medians of repeated runs on this machine.
 
 Prints one ``name: value`` line per figure, e.g. ``augmented_simulation_ms: 12.3``,
-and writes them to benchmarks/results.json.
+and writes them to benchmarks/results.json; ``make bench`` then stores them in docs/measured.json
+(scripts/measured.py), the source of docs/performance.md's table.
 """
 
 from __future__ import annotations
@@ -118,6 +119,26 @@ def new_process_s(args: list[str]) -> float:
     return time.perf_counter() - t
 
 
+def no_jit_ms() -> float:
+    """benchmarks/no_jit.py's augmented simulation with numba disabled, in a new process."""
+    script = Path(__file__).with_name("no_jit.py")
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    out = subprocess.run([sys.executable, str(script)], check=True, env=env, capture_output=True, text=True)
+    return float(out.stdout.split(":")[-1])
+
+
+def long_horizon_figures() -> dict[str, float]:
+    """Fig. 3's lambda0 over T = 1000 s with sensitivities, BDF and LSODA timed in alternation."""
+    problem = experiment_spec("fig3", "scenario.T=1000").problem
+
+    def run(method):
+        options = IntegratorOptions(integrator=method)
+        return lambda: simulate(problem.model, problem.basis, problem.lambda0, problem.x0, options=options)
+
+    new, old, _ = paired_median_times(run("BDF"), run("LSODA"), repeats=3)
+    return {"long_horizon_simulation_s": new, "long_horizon_simulation_lsoda_s": old}
+
+
 def with_integrator(options, method: str):
     return dataclasses.replace(options, simulation=dataclasses.replace(options.simulation, integrator=method))
 
@@ -168,8 +189,10 @@ def main() -> None:
     new, old, ratio = paired_median_times(simulation(bdf), simulation(lsoda))
     results |= {"augmented_simulation_ms": 1e3 * new, "augmented_simulation_lsoda_ms": 1e3 * old}
     results["speedup_augmented_simulation"] = ratio
+    results["augmented_simulation_nojit_ms"] = no_jit_ms()
     new, old, _ = paired_median_times(simulation(bdf, False), simulation(lsoda, False))
     results |= {"state_only_simulation_ms": 1e3 * new, "state_only_simulation_lsoda_ms": 1e3 * old}
+    results |= long_horizon_figures()
     fig3_bdf, fig3_lsoda = with_integrator(opts, "BDF"), with_integrator(opts, "LSODA")
     new, old, ratio = paired_median_times(lambda: plan(problem, fig3_bdf), lambda: plan(problem, fig3_lsoda))
     results |= {"planning_fig3_s": new, "planning_fig3_lsoda_s": old, "speedup_planning_fig3": ratio}

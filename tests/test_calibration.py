@@ -1,4 +1,4 @@
-"""The calibration study of Table 3's open values and the running slip integral (issue 12)."""
+"""The calibration study of Table 3's open values and the running slip integral."""
 
 import itertools
 

@@ -1,4 +1,4 @@
-"""Nothing raises, nothing hangs, nothing lies (issue 8).
+"""Nothing raises, nothing hangs, nothing lies.
 
 Validation accepts a config or raises the error that names its key; an
 accepted input ends in a typed status within its budget, never in an
@@ -84,7 +84,7 @@ def test_vector_settings_are_checked_entry_by_entry(key, values):
     assert (accepted is not None) == ok
 
 
-#: The command lines of issue 8 that hung, raised or were silently accepted: each is a named error now.
+#: Command lines that would hang, raise or pass unchecked without their bounds: each is a named error.
 REJECTED = [
     "scenario.T=1e6",
     "scenario.T=1e300",
@@ -128,7 +128,7 @@ REJECTED = [
 
 
 @pytest.mark.parametrize("line", REJECTED)
-def test_each_bad_command_line_of_issue_8_is_a_named_config_error(line):
+def test_each_out_of_range_or_non_finite_command_line_is_a_named_config_error(line):
     overrides = line.split()
     with pytest.raises(ConfigError) as err:
         validate_jobs(overrides, multirun=False)
@@ -262,7 +262,7 @@ def test_plan_ends_with_a_typed_status_and_stores_only_finite_numbers(
 
 @pytest.fixture(scope="module")
 def excess_work_lambda():
-    """Issue 8's reproducer: iteration 14 of wet asphalt, order 4, energy, decay (0.5, 0.1)."""
+    """A λ needing excess work: iteration 14 of wet asphalt, order 4, energy, decay (0.5, 0.1)."""
     spec = to_run_spec(
         compose_run(["surface=asphalt_wet", "basis.order=4", "objective=energy", "planner.decay=[0.5,0.1]"])
     )

@@ -1,4 +1,4 @@
-"""planner.method=optimal: the optimum of the secondary objective on the target (issue 9)."""
+"""planner.method=optimal: the optimum of the secondary objective on the target."""
 
 import numpy as np
 import pytest
@@ -79,7 +79,7 @@ def test_the_slip_objectives_gradient_matches_finite_differences():
 
 
 def test_case_1a_energy_reaches_the_independent_solvers_optimum():
-    """CasADi + IPOPT in the same basis: 1/2 int u^T u ~ 0.197 (issue 9); the paper reports 0.22."""
+    """CasADi + IPOPT in the same basis: 1/2 int u^T u ~ 0.197; the paper reports 0.22."""
     spec = spec_of("table3_1a_energy")
     res = plan(spec.problem, spec.options, n_output=101)
     assert res.converged and res.trajectory.integrals["energy_int"] <= 0.200

@@ -1,4 +1,4 @@
-"""planner.method=robust: Levenberg-Marquardt with an acceptance test, and reachability (issue 13)."""
+"""planner.method=robust: Levenberg-Marquardt with an acceptance test, and reachability."""
 
 import numpy as np
 import pytest

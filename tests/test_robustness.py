@@ -1,4 +1,4 @@
-"""Open-loop robustness of the paper's plans and the wheel-load split (issue 9)."""
+"""Open-loop robustness of the paper's plans and the wheel-load split."""
 
 import dataclasses
 

@@ -1,5 +1,5 @@
 # @package _global_
-# Issue 12: the four rows of Table 3 without a secondary task over the values the paper leaves open,
+# The four rows of Table 3 without a secondary task over the values the paper leaves open,
 # within its stated ranges: k_s in [0.9, 0.95], Eq. 5's c4 in {0, 0.02, 0.04} s/m, each friction tail.
 # 4 x 6 x 3 x 3 = 216 runs: `snakemake --cores 2 calibration`, or `slipplan -m +sweep=calibration`.
 hydra:

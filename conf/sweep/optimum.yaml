@@ -1,5 +1,5 @@
 # @package _global_
-# The optimum in the same basis for each task-priority run (planner.method=optimal, issue 9):
+# The optimum in the same basis for each task-priority run (planner.method=optimal):
 # `slipplan -m +sweep=optimum`.
 hydra:
   sweeper:

@@ -1,4 +1,4 @@
-"""The workflow and a Hydra multirun on a real SLURM cluster (issue 10): `make test-slurm`.
+"""The workflow and a Hydra multirun on a real SLURM cluster: `make test-slurm`.
 
 scripts/slurm/test.sh brings up a single-node cluster (scripts/slurm/up.sh), sets SLURM_CONF and
 runs these tests; without a cluster they skip and say why. Every wait has a time limit.
