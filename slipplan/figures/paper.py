@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from slipplan.figures.runs import FIGURE_RUNS  # noqa: F401  (the figures this module draws)
 from slipplan.figures.style import (
     BASELINE_STYLE,
     OPTIMUM_STYLE,
@@ -17,17 +18,6 @@ from slipplan.figures.style import (
     save,
 )
 
-#: figure -> (the run it shows, the run overlaid for comparison or None)
-FIGURE_RUNS = {
-    "fig3": ("fig3", None),
-    "fig4": ("fig4", None),
-    "fig5": ("fig5", None),
-    "fig6": ("fig6", None),
-    "fig7": ("table3_1a_energy", "table3_1a"),
-    "fig8": ("table3_1b_energy", "table3_1b"),
-    "fig9": ("table3_2a_slip", "table3_2a"),
-    "fig10": ("table3_2b_slip", "table3_2b"),
-}
 SURFACE_NAMES = {
     "asphalt_dry": "dry asphalt",
     "asphalt_wet": "wet asphalt",

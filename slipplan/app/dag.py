@@ -1,0 +1,290 @@
+"""The Snakefile's jobs, planned from its ``config``: the runs of each job and what each figure reads.
+
+:func:`plan_workflow` returns plain data; the Snakefile turns it into rules, and the tests check it
+in-process. The figure names and the runs each paper figure shows (``figure_runs``) are passed in,
+as ``app`` does not import ``figures``.
+"""
+
+from __future__ import annotations
+
+import shlex
+from dataclasses import dataclass
+from pathlib import Path
+
+from slipplan.app.store import RUN_FILES
+from slipplan.app.workflow import balanced_chunks, check_sweep, override_value, sweep_index
+
+RUNS = "results/runs"
+SHOWN = ("trajectory.parquet", "summary.parquet")  # what a figure reads of a stored run
+#: jobs for Table 3's other stop rule and for its optimum: each job is a new process that pays the
+#: imports and the loading of the compiled kernels once, so a few runs share one
+STOP_RULE_JOBS, OPTIMUM_JOBS = 2, 1
+
+
+@dataclass(frozen=True)
+class RunJob:
+    """One ``slipplan-batch`` process: some runs of one sweep, each stored in results/runs/<run_id>/."""
+
+    name: str
+    sweep: str
+    runs: tuple[dict, ...]
+
+    @property
+    def indices(self) -> str:
+        return ",".join(str(r["index"]) for r in self.runs)
+
+    @property
+    def run_ids(self) -> str:
+        return ",".join(r["run_id"] for r in self.runs)
+
+    @property
+    def outputs(self) -> list[str]:
+        return [f"{RUNS}/{r['run_id']}/{f}" for r in self.runs for f in RUN_FILES]
+
+
+@dataclass(frozen=True)
+class Figure:
+    """``slipplan-figure <kind> <options> --out paper_figures/<name>``: a PNG and a PDF from ``inputs``."""
+
+    name: str
+    kind: str
+    options: tuple[str, ...]
+    inputs: tuple[str, ...]
+    caption: str  # the report's caption file
+    category: str
+    label: str = ""  # the report's name for it, where one caption serves several figures
+
+    @property
+    def png(self) -> str:
+        return f"paper_figures/{self.name}.png"
+
+    @property
+    def pdf(self) -> str:
+        return f"paper_figures/{self.name}.pdf"
+
+    @property
+    def argv(self) -> list[str]:
+        return [self.kind, *self.options, "--out", f"paper_figures/{self.name}"]
+
+
+def figure_command(figures: list[Figure]) -> str:
+    """The arguments of one ``slipplan-figure`` process that draws ``figures``, quoted for a shell."""
+    return " --then ".join(shlex.join(f.argv) for f in figures)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Every job of the workflow for one config: the runs, the chunked sweeps and the figures."""
+
+    sweep: str
+    study: str
+    paper: list[dict]  # [{index, run_id, overrides, cost, config}] of the paper sweep
+    stop_rule_runs: list[dict]  # Table 3's other stop rule
+    optimum: list[dict]  # Table 3's optimum in the same basis
+    run_jobs: list[RunJob]
+    figures: list[Figure]  # the figures of `rule all`, drawn in one job
+    study_chunks: int
+    calibration_chunks: int
+    tracking_chunks: int
+    tracking_set: str  # --set options of slipplan-track
+    tracking_case: str
+
+    @property
+    def run_of(self) -> dict[str, str]:
+        """experiment -> run_id of the paper sweep."""
+        return experiments(self.paper)
+
+    @property
+    def alternatives(self) -> list[str]:
+        return [f"{RUNS}/{r['run_id']}/summary.parquet" for r in self.stop_rule_runs + self.optimum]
+
+    @property
+    def plan_dirs(self) -> list[str]:
+        return [f"{RUNS}/{r['run_id']}" for r in self.paper]
+
+    @property
+    def chunks_of(self) -> dict[str, int]:
+        """The sweeps stored by chunk, and their number of chunks."""
+        return {self.study: self.study_chunks, "calibration": self.calibration_chunks}
+
+    @property
+    def aggregates(self) -> list[str]:
+        """The tables made from the runs and chunks (each vouches for the files made with it)."""
+        return [
+            "results/summary.parquet",
+            "results/table3.parquet",
+            "results/robustness.parquet",
+            "results/calibration.parquet",
+            f"results/{self.study}/summary.parquet",
+            "results/tracking.parquet",
+            "results/tracking/trajectories.parquet",
+        ]
+
+
+def experiments(runs: list[dict]) -> dict[str, str]:
+    """experiment -> run_id of ``runs``."""
+    return {override_value(r["overrides"], "experiment"): r["run_id"] for r in runs}
+
+
+def extra_runs(sweep: str, paper: list[dict]) -> list[dict]:
+    """The runs of conf/sweep/<sweep>.yaml for the paper sweep's experiments that it does not have itself."""
+    run_of, ids = experiments(paper), {r["run_id"] for r in paper}
+    runs = sweep_index(sweep)
+    return [
+        r for r in runs if override_value(r["overrides"], "experiment") in run_of and r["run_id"] not in ids
+    ]
+
+
+def run_jobs(sweep: str, paper: list[dict], stop_rule_runs, optimum, paper_jobs: int) -> list[RunJob]:
+    """The paper runs in ``paper_jobs`` cost-balanced jobs, Table 3's other stop rule in STOP_RULE_JOBS and
+    its optimum in OPTIMUM_JOBS (``slipplan-batch`` runs one sweep per process)."""
+    groups = (
+        [("paper", sweep, job) for job in balanced_chunks(paper, paper_jobs)]
+        + [("stop_rules", "stop_rules", job) for job in balanced_chunks(stop_rule_runs, STOP_RULE_JOBS)]
+        + [("optimum", "optimum", job) for job in balanced_chunks(optimum, OPTIMUM_JOBS)]
+    )
+    return [RunJob(f"{label}_runs_{n}", name, tuple(job)) for n, (label, name, job) in enumerate(groups)]
+
+
+def plan_workflow(config: dict, figure_runs: dict) -> Plan:
+    """The jobs for Snakemake's ``config``; :class:`~slipplan.app.config.ConfigError` for an unknown sweep."""
+    sweep, study = config.get("sweep", "paper"), config.get("study_sweep", "study")
+    for name in (sweep, study):
+        check_sweep(name)
+    paper = sweep_index(sweep)
+    stop_rule_runs, optimum = extra_runs("stop_rules", paper), extra_runs("optimum", paper)
+    jobs = run_jobs(sweep, paper, stop_rule_runs, optimum, int(config.get("paper_jobs", 2)))
+    figures = paper_figures(experiments(paper), experiments(optimum), figure_runs)
+    return Plan(
+        sweep=sweep,
+        study=study,
+        paper=paper,
+        stop_rule_runs=stop_rule_runs,
+        optimum=optimum,
+        run_jobs=jobs,
+        figures=figures,
+        study_chunks=int(config.get("study_chunks", 2)),
+        calibration_chunks=int(config.get("calibration_chunks", 8)),
+        tracking_chunks=int(config.get("tracking_chunks", 2)),
+        tracking_set=" ".join(f"--set {o}" for o in str(config.get("tracking_set", "")).split()),
+        tracking_case=config.get("tracking_case", "fig3/snow"),
+    )
+
+
+def run_files(run_ids: list[str]) -> tuple[str, ...]:
+    return tuple(f"{RUNS}/{r}/{f}" for r in run_ids for f in SHOWN)
+
+
+def paper_figures(run_of: dict, optimum_of: dict, figure_runs: dict) -> list[Figure]:
+    """The figures of ``rule all``: each paper figure whose runs the sweep has (all eight for the paper,
+    fig10 for the ``ci`` sweep), Table 3 and the robustness table."""
+    figures = []
+    for name, (shown, overlay) in figure_runs.items():
+        if shown not in run_of or (overlay and overlay not in run_of):
+            continue
+        options = ["--run", f"{RUNS}/{run_of[shown]}"]
+        runs = [run_of[shown]]
+        for option, run in (("--overlay", run_of.get(overlay)), ("--optimum", optimum_of.get(shown))):
+            if run:
+                options += [option, f"{RUNS}/{run}"]
+                runs.append(run)
+        label = name.replace("fig", "Fig. ")
+        figures.append(Figure(name, name, tuple(options), run_files(runs), "report/paper_figure.rst",
+                              "Figures", label))  # fmt: skip
+    return figures + [
+        table_figure("table3", "results/table3.parquet", "report/table3_figure.rst", "Table 3"),
+        table_figure("robustness", "results/robustness.parquet", "report/robustness.rst", "Robustness"),
+    ]
+
+
+def table_figure(name: str, table: str, caption: str, category: str) -> Figure:
+    return Figure(name, name, ("--table", table), (table,), caption, category)
+
+
+def accrual_figure(plan: Plan) -> Figure:
+    """Where the slip accrues in Table 3's runs without a secondary task and with the slip task."""
+    runs = [r for e, r in plan.run_of.items() if e.startswith("table3_") and not e.endswith("_energy")]
+    options = ("--runs", *(f"{RUNS}/{r}" for r in runs))
+    return Figure("slip_accrual", "slip_accrual", options, run_files(runs), "report/slip_accrual.rst",
+                  "Calibration")  # fmt: skip
+
+
+def calibration_figure() -> Figure:
+    table = "results/calibration.parquet"
+    return table_figure("calibration", table, "report/calibration.rst", "Calibration")
+
+
+def study_figure(plan: Plan) -> Figure:
+    name = "study_integrals" if plan.study == "study" else f"{plan.study}_integrals"
+    summary = f"results/{plan.study}/summary.parquet"
+    return Figure(name, "study", ("--summary", summary), (summary,), "report/study.rst", "Study")
+
+
+def tracking_figures(plan: Plan) -> list[Figure]:
+    table, trajectories = "results/tracking.parquet", "results/tracking/trajectories.parquet"
+    options = ("--table", table, "--trajectories", trajectories, "--case", plan.tracking_case)
+    return [
+        table_figure("tracking", table, "report/tracking.rst", "Tracking"),
+        Figure(
+            "tracking_paths",
+            "tracking_paths",
+            options,
+            (table, trajectories),
+            "report/tracking_paths.rst",
+            "Tracking",
+        ),  # fmt: skip
+    ]
+
+
+def all_targets(plan: Plan, exists=Path.exists) -> list[str]:
+    """``rule all``: the paper's tables and figures, and the study's figure once the study exists."""
+    study = study_figure(plan)
+    return [
+        "results/summary.parquet",
+        *(f"results/table3.{ext}" for ext in ("parquet", "csv", "md")),
+        "results/robustness.parquet",
+        *(path for f in plan.figures for path in (f.png, f.pdf)),
+        *([study.png] if exists(Path(study.inputs[0])) else []),
+    ]
+
+
+def done_message(plan: Plan, exists=Path.exists) -> str | None:
+    """What a finished workflow made, or None if it made none of the aggregates."""
+    made = [p for p in plan.aggregates if exists(Path(p))]
+    if not made:
+        return None
+    return (
+        "slipplan: done. " + ", ".join(made) + "; figures: paper_figures/; every run: results/runs/."
+        "\n  An HTML report with the figures and their captions: snakemake --report report.html"
+    )
+
+
+def checked_files(plan: Plan, root: Path = Path(".")) -> list[str]:
+    """The files checked before the DAG is planned: each vouches for the files made with it."""
+    runs = [f"{RUNS}/{r['run_id']}/summary.parquet" for r in plan.paper + plan.stop_rule_runs + plan.optimum]
+    results = root / "results"
+    chunks = sorted(results.glob("*/chunks/*/summary.parquet")) + sorted(
+        results.glob("tracking/chunks/*/tracking.parquet")
+    )
+    return runs + plan.aggregates + [str(p.relative_to(root)) for p in chunks]
+
+
+def resume(plan: Plan, rules, dry_run: bool) -> list[str]:
+    """Make a re-run of the same command resume: a stale lock removed; every checked file that is
+    damaged deleted, and so every output of a rule one of whose inputs is missing (nothing deleted
+    in a dry run). ``rules`` are Snakemake's; paths are relative to the working directory. Returns
+    the messages, one a line."""
+    from slipplan.app.integrity import remove_damaged
+    from slipplan.app.resume import clear_stale_locks, outputs_of_missing_inputs
+
+    said = [f"slipplan: removed the lock of a workflow that no longer runs: {lock}"
+            for lock in clear_stale_locks(Path.cwd())]  # fmt: skip
+    redo = "a run without --dry-run recomputes it" if dry_run else "it will be recomputed"
+    for path, why in remove_damaged(checked_files(plan), dry_run=dry_run):
+        said.append(f"slipplan: {path} is damaged ({why}); {redo}")
+    edges = [(list(map(str, r.output)), list(map(str, r.input))) for r in rules if not r.has_wildcards()]
+    for path in outputs_of_missing_inputs(
+        edges, lambda p: any(r.is_producer(p) for r in rules), dry_run=dry_run
+    ):
+        said.append(f"slipplan: {path} depends on a file that is missing; {redo}")
+    return said

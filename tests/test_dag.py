@@ -1,0 +1,190 @@
+"""The Snakefile's plan (slipplan.app.dag), checked in-process: its jobs, their files, the figures' inputs."""
+
+import shlex
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from slipplan.app import dag
+from slipplan.app.config import ConfigError
+from slipplan.app.store import RUN_FILES
+from slipplan.app.workflow import override_value, sweep_experiments
+from slipplan.figures import cli
+from slipplan.figures.runs import FIGURE_RUNS
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return dag.plan_workflow({}, FIGURE_RUNS)
+
+
+@pytest.fixture(scope="module")
+def ci():
+    return dag.plan_workflow({"sweep": "ci"}, FIGURE_RUNS)
+
+
+def runs_of(plan, label):
+    return [r["run_id"] for job in plan.run_jobs if job.name.startswith(f"{label}_runs_") for r in job.runs]
+
+
+def test_each_of_the_twelve_paper_runs_is_in_exactly_one_job(paper):
+    assert len(paper.paper) == 12
+    assert Counter(runs_of(paper, "paper")) == Counter(r["run_id"] for r in paper.paper)
+    assert sorted(paper.run_of) == sorted(sweep_experiments("paper"))
+
+
+@pytest.mark.parametrize("n_jobs", [1, 3, 5])
+def test_paper_jobs_sets_the_number_of_paper_run_jobs(n_jobs):
+    plan = dag.plan_workflow({"paper_jobs": n_jobs}, FIGURE_RUNS)
+    assert sum(job.name.startswith("paper_runs_") for job in plan.run_jobs) == n_jobs
+    assert sorted(runs_of(plan, "paper")) == sorted(r["run_id"] for r in plan.paper)
+
+
+def test_the_stop_rule_and_optimum_runs_are_each_in_one_job_of_their_sweep(paper):
+    assert sum(job.sweep == "stop_rules" for job in paper.run_jobs) == dag.STOP_RULE_JOBS
+    assert sum(job.sweep == "optimum" for job in paper.run_jobs) == dag.OPTIMUM_JOBS
+    assert sorted(runs_of(paper, "stop_rules")) == sorted(r["run_id"] for r in paper.stop_rule_runs)
+    assert sorted(runs_of(paper, "optimum")) == sorted(r["run_id"] for r in paper.optimum)
+
+
+def test_run_jobs_have_unique_names_and_no_run_is_made_by_two_jobs(paper):
+    names = [job.name for job in paper.run_jobs]
+    outputs = [path for job in paper.run_jobs for path in job.outputs]
+    assert len(set(names)) == len(names) and len(set(outputs)) == len(outputs)
+
+
+def test_a_run_jobs_outputs_are_every_run_file_of_its_runs_and_its_indices_pick_them(paper):
+    for job in paper.run_jobs:
+        assert job.outputs == [f"results/runs/{r['run_id']}/{f}" for r in job.runs for f in RUN_FILES]
+        assert job.indices.split(",") == [str(r["index"]) for r in job.runs]
+        assert job.run_ids.split(",") == [r["run_id"] for r in job.runs]
+
+
+def test_the_extra_runs_are_of_the_paper_experiments_and_not_paper_runs(paper):
+    ids = {r["run_id"] for r in paper.paper}
+    for run in paper.stop_rule_runs + paper.optimum:
+        assert override_value(run["overrides"], "experiment") in paper.run_of and run["run_id"] not in ids
+
+
+def test_table3_reads_the_summary_of_every_stop_rule_and_optimum_run(paper):
+    made = {path for job in paper.run_jobs for path in job.outputs}
+    assert len(paper.alternatives) == len(paper.stop_rule_runs) + len(paper.optimum) > 0
+    assert set(paper.alternatives) <= made
+
+
+def test_the_paper_draws_all_eight_figures_and_both_tables_the_ci_sweep_fig10_and_both_tables(paper, ci):
+    assert [f.name for f in paper.figures] == [*FIGURE_RUNS, "table3", "robustness"]
+    assert [f.name for f in ci.figures] == ["fig10", "table3", "robustness"]
+
+
+def shown_runs(plan, figure):
+    shown, overlay = FIGURE_RUNS[figure.name]
+    optimum = dag.experiments(plan.optimum)
+    return (
+        [plan.run_of[shown]]
+        + ([plan.run_of[overlay]] if overlay else [])
+        + ([optimum[shown]] if shown in optimum else [])
+    )
+
+
+@pytest.mark.parametrize("plan", ["paper", "ci"])
+def test_each_paper_figures_inputs_are_the_parquet_files_of_the_runs_it_shows(plan, request):
+    plan = request.getfixturevalue(plan)
+    for figure in (f for f in plan.figures if f.name in FIGURE_RUNS):
+        runs = shown_runs(plan, figure)
+        assert figure.inputs == tuple(f"results/runs/{r}/{f}" for r in runs for f in dag.SHOWN)
+        assert all(path.endswith(".parquet") for path in figure.inputs)
+        assert [v for v in figure.options if v.startswith("results/")] == [f"results/runs/{r}" for r in runs]
+
+
+def test_every_figure_input_is_made_by_a_run_job_or_an_aggregate(paper):
+    made = {path for job in paper.run_jobs for path in job.outputs} | set(paper.aggregates)
+    for figure in paper.figures + [dag.accrual_figure(paper), dag.calibration_figure()]:
+        assert set(figure.inputs) <= made, figure.name
+        assert all(path.endswith(".parquet") for path in figure.inputs), figure.name
+
+
+def test_figures_with_the_optimum_are_fig7_to_fig10(paper):
+    with_optimum = [f.name for f in paper.figures if "--optimum" in f.options]
+    assert with_optimum == ["fig7", "fig8", "fig9", "fig10"]
+
+
+def test_the_figure_command_gives_each_figure_its_own_checked_arguments(paper):
+    figures = [*paper.figures, *dag.tracking_figures(paper), dag.study_figure(paper)]
+    parts = cli.split(shlex.split(dag.figure_command(figures)))
+    parsed = [cli.parse(cli.parser(), part) for part in parts]
+    assert [(a.figure, a.out) for a in parsed] == [(f.kind, f"paper_figures/{f.name}") for f in figures]
+    for args, figure in zip(parsed, figures, strict=True):
+        assert all(getattr(args, option) for option in cli.FIGURES[figure.kind].needs)
+
+
+def test_a_tracking_case_with_a_space_reaches_slipplan_figure_whole():
+    plan = dag.plan_workflow({"tracking_case": "table3_2b/mass x1.1"}, FIGURE_RUNS)
+    last = cli.split(shlex.split(dag.figure_command(dag.tracking_figures(plan))))[-1]
+    assert cli.parse(cli.parser(), last).case == "table3_2b/mass x1.1"
+
+
+def test_slipplan_figure_refuses_a_figure_without_the_options_it_needs(capsys):
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["fig3", "--out", "x", cli.THEN, "table3", "--out", "y"])
+    assert stop.value.code == 2 and "fig3 needs --run" in capsys.readouterr().err
+
+
+def test_slipplan_figure_loads_no_pandas_or_matplotlib_before_it_draws():
+    code = (
+        "import sys; import slipplan.figures.cli as c; c.parser(); "
+        "assert not {'pandas', 'matplotlib', 'numpy'} & set(sys.modules), sorted(sys.modules)"
+    )
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_rule_all_has_the_study_figure_only_once_the_study_exists(paper):
+    study = dag.study_figure(paper)
+    assert study.png not in dag.all_targets(paper, exists=lambda p: False)
+    assert study.png in dag.all_targets(paper, exists=lambda p: p == Path(study.inputs[0]))
+    everything = dag.all_targets(paper, exists=lambda p: False)
+    assert {"results/summary.parquet", "results/table3.md", "results/robustness.parquet"} <= set(everything)
+    assert all(f.png in everything and f.pdf in everything for f in paper.figures)
+
+
+def test_the_aggregates_reported_when_done_are_the_ones_resume_checks(paper):
+    checked = dag.checked_files(paper, Path("/nonexistent"))
+    assert set(paper.aggregates) <= set(checked)
+    message = dag.done_message(paper, exists=lambda p: True)
+    assert message.split("; ")[0].removeprefix("slipplan: done. ").split(", ") == paper.aggregates
+    assert dag.done_message(paper, exists=lambda p: False) is None
+
+
+def test_resume_checks_the_summary_of_every_run_of_every_job(paper):
+    summaries = {p for job in paper.run_jobs for p in job.outputs if p.endswith("summary.parquet")}
+    checked = dag.checked_files(paper, Path("/nonexistent"))
+    assert summaries == {p for p in checked if p.startswith("results/runs/")}
+
+
+def test_resume_checks_every_stored_chunk(paper, tmp_path):
+    for chunk in ("study/chunks/0/summary.parquet", "tracking/chunks/1/tracking.parquet"):
+        (tmp_path / "results" / chunk).parent.mkdir(parents=True)
+        (tmp_path / "results" / chunk).write_bytes(b"")
+    checked = dag.checked_files(paper, tmp_path)
+    assert {"results/study/chunks/0/summary.parquet", "results/tracking/chunks/1/tracking.parquet"} <= set(
+        checked
+    )
+
+
+def test_resume_deletes_a_damaged_run_summary_and_a_dry_run_only_reports_it(paper, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    summary = Path(paper.alternatives[0])
+    summary.parent.mkdir(parents=True)
+    summary.write_bytes(b"not parquet")
+    (said,) = dag.resume(paper, rules=[], dry_run=True)
+    assert f"{summary} is damaged" in said and "without --dry-run" in said and summary.exists()
+    (said,) = dag.resume(paper, rules=[], dry_run=False)
+    assert "it will be recomputed" in said and not summary.exists()
+
+
+def test_an_unknown_sweep_is_a_config_error_naming_it():
+    with pytest.raises(ConfigError, match="sweep=papr"):
+        dag.plan_workflow({"sweep": "papr"}, FIGURE_RUNS)
