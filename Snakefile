@@ -126,22 +126,38 @@ rule robustness:
         "{params.bin}/slipplan-aggregate robustness --out {output} {params.runs} > {log} 2>&1"
 
 
-rule paper_figures:  # every figure of `rule all` in one process; each reads only Parquet files (and the figure code)
+rule paper_figures:  # Figs. 3-10 in one process, from the runs only (and the figure code), beside the slow runs
     input:
-        [path for f in PLAN.figures for path in f.inputs],
+        [path for f in PLAN.run_figures for path in f.inputs],
         code=FIGURE_CODE,
     output:
-        reported(PLAN.figures),
+        reported(PLAN.run_figures),
     log:
         "logs/figures/paper.log",
     conda:
         "envs/slipplan.yaml"
     params:
         bin=BIN,
-        figures=dag.figure_command(PLAN.figures),
-    threads: 2  # the figures drawn two at a time, after one import
+        figures=dag.figure_command(PLAN.run_figures),
     shell:
-        "{params.bin}/slipplan-figure --jobs {threads} {params.figures} > {log} 2>&1"
+        "{params.bin}/slipplan-figure {params.figures} > {log} 2>&1"
+
+
+rule table_figures:  # Table 3's and the robustness figure in one process, from their tables
+    input:
+        [path for f in PLAN.table_figures for path in f.inputs],
+        code=FIGURE_CODE,
+    output:
+        reported(PLAN.table_figures),
+    log:
+        "logs/figures/tables.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+        figures=dag.figure_command(PLAN.table_figures),
+    shell:
+        "{params.bin}/slipplan-figure {params.figures} > {log} 2>&1"
 
 
 rule calibration:

@@ -188,3 +188,9 @@ def test_resume_deletes_a_damaged_run_summary_and_a_dry_run_only_reports_it(pape
 def test_an_unknown_sweep_is_a_config_error_naming_it():
     with pytest.raises(ConfigError, match="sweep=papr"):
         dag.plan_workflow({"sweep": "papr"}, FIGURE_RUNS)
+
+
+def test_the_paper_figures_read_only_runs_so_they_need_no_table(paper, ci):
+    for plan in (paper, ci):
+        assert all(path.startswith(dag.RUNS) for f in plan.run_figures for path in f.inputs)
+        assert [f.name for f in plan.table_figures] == ["table3", "robustness"]

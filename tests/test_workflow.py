@@ -27,7 +27,7 @@ def test_dry_run_of_the_full_dag_lists_the_twelve_runs_and_every_figure(tmp_path
         assert f"results/runs/{run['run_id']}/summary.parquet" in out
     for figure in FIGURE_RUNS:
         assert f"paper_figures/{figure}.png" in out and f"paper_figures/{figure}.pdf" in out
-    assert "rule paper_figures:" in out  # every figure in one job
+    assert "rule paper_figures:" in out and "rule table_figures:" in out  # the figures in two jobs
     for product in ("results/summary.parquet", "results/table3.md", "results/table3.csv"):
         assert product in out
 

@@ -82,12 +82,18 @@ class Plan:
     stop_rule_runs: list[dict]  # Table 3's other stop rule
     optimum: list[dict]  # Table 3's optimum in the same basis
     run_jobs: list[RunJob]
-    figures: list[Figure]  # the figures of `rule all`, drawn in one job
+    run_figures: list[Figure]  # the paper's figures of `rule all`, drawn in one job from the runs
+    table_figures: list[Figure]  # Table 3's and the robustness figure, drawn in one job from the tables
     study_chunks: int
     calibration_chunks: int
     tracking_chunks: int
     tracking_set: str  # --set options of slipplan-track
     tracking_case: str
+
+    @property
+    def figures(self) -> list[Figure]:
+        """Every figure of ``rule all``."""
+        return self.run_figures + self.table_figures
 
     @property
     def run_of(self) -> dict[str, str]:
@@ -154,7 +160,6 @@ def plan_workflow(config: dict, figure_runs: dict) -> Plan:
     paper = sweep_index(sweep)
     stop_rule_runs, optimum = extra_runs("stop_rules", paper), extra_runs("optimum", paper)
     jobs = run_jobs(sweep, paper, stop_rule_runs, optimum, int(config.get("paper_jobs", 2)))
-    figures = paper_figures(experiments(paper), experiments(optimum), figure_runs)
     return Plan(
         sweep=sweep,
         study=study,
@@ -162,7 +167,11 @@ def plan_workflow(config: dict, figure_runs: dict) -> Plan:
         stop_rule_runs=stop_rule_runs,
         optimum=optimum,
         run_jobs=jobs,
-        figures=figures,
+        run_figures=paper_figures(experiments(paper), experiments(optimum), figure_runs),
+        table_figures=[
+            table_figure("table3", "results/table3.parquet", "report/table3_figure.rst", "Table 3"),
+            table_figure("robustness", "results/robustness.parquet", "report/robustness.rst", "Robustness"),
+        ],
         study_chunks=int(config.get("study_chunks", 2)),
         calibration_chunks=int(config.get("calibration_chunks", 8)),
         tracking_chunks=int(config.get("tracking_chunks", 2)),
@@ -176,8 +185,7 @@ def run_files(run_ids: list[str]) -> tuple[str, ...]:
 
 
 def paper_figures(run_of: dict, optimum_of: dict, figure_runs: dict) -> list[Figure]:
-    """The figures of ``rule all``: each paper figure whose runs the sweep has (all eight for the paper,
-    fig10 for the ``ci`` sweep), Table 3 and the robustness table."""
+    """Each paper figure whose runs the sweep has (all eight for the paper, fig10 for the ``ci`` sweep)."""
     figures = []
     for name, (shown, overlay) in figure_runs.items():
         if shown not in run_of or (overlay and overlay not in run_of):
@@ -191,10 +199,7 @@ def paper_figures(run_of: dict, optimum_of: dict, figure_runs: dict) -> list[Fig
         label = name.replace("fig", "Fig. ")
         figures.append(Figure(name, name, tuple(options), run_files(runs), "report/paper_figure.rst",
                               "Figures", label))  # fmt: skip
-    return figures + [
-        table_figure("table3", "results/table3.parquet", "report/table3_figure.rst", "Table 3"),
-        table_figure("robustness", "results/robustness.parquet", "report/robustness.rst", "Robustness"),
-    ]
+    return figures
 
 
 def table_figure(name: str, table: str, caption: str, category: str) -> Figure:
