@@ -88,3 +88,177 @@ def test_the_table3_figure_sets_each_runs_value_beside_the_papers(tmp_path, monk
     ours, paper = energy.containers
     assert [b.get_height() for b in paper] == [v[0] for v in TABLE3.values()]
     assert [b.get_height() for b in ours] == [2.0 * v[0] for v in TABLE3.values()]
+
+
+def legends(fig):
+    return list(fig.legends) + [a.get_legend() for a in fig.axes if a.get_legend() is not None]
+
+
+def overlap_px(a, b) -> float:
+    """The area [px^2] two window extents share (0 if they only touch or are apart)."""
+    width = min(a.x1, b.x1) - max(a.x0, b.x0)
+    height = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return max(width, 0.0) * max(height, 0.0)
+
+
+def assert_no_legend_covers_an_axes(fig):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)  # the saved figure is closed: draw it again, off screen
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    assert legends(fig), "the figure has a legend"
+    for legend in legends(fig):
+        box = legend.get_window_extent(renderer)
+        for axes in fig.axes:
+            assert overlap_px(box, axes.get_window_extent(renderer)) < 1.0, axes.get_title(loc="left")
+
+
+def shown_texts(fig):
+    import matplotlib.text
+
+    return [t for t in fig.findobj(matplotlib.text.Text) if t.get_visible() and t.get_text().strip()]
+
+
+def outside_math(text: str) -> str:
+    """``text`` without its mathtext ($...$) parts."""
+    return "".join(text.split("$")[::2])
+
+
+@pytest.mark.parametrize("figure", list(FIGURE_RUNS))
+def test_no_legend_of_a_paper_figure_covers_any_axes(stored_run, tmp_path, figure, monkeypatch):
+    kept = drawn_figure(monkeypatch, slipplan.figures.paper)
+    draw(figure, stored_run, stored_run if FIGURE_RUNS[figure][1] else None, tmp_path / figure)
+    assert_no_legend_covers_an_axes(kept[0])
+
+
+ASCII_LABELS = ("theta", "s_L", "s_S", "dx/dt", "wheel 1 ", "wheel 2")
+
+
+@pytest.mark.parametrize("figure", ["fig6", "fig7", "fig10"])
+def test_paper_figure_labels_are_mathtext_and_at_least_8_pt(stored_run, tmp_path, figure, monkeypatch):
+    kept = drawn_figure(monkeypatch, slipplan.figures.paper)
+    draw(figure, stored_run, stored_run if FIGURE_RUNS[figure][1] else None, tmp_path / figure)
+    for text in shown_texts(kept[0]):
+        plain = outside_math(text.get_text())
+        assert not any(ascii in plain for ascii in ASCII_LABELS), plain
+        assert text.get_fontsize() >= 8, text.get_text()
+
+
+def test_fig6_explains_its_mode_labels_braking_driving_and_the_wheel_order(stored_run, tmp_path, monkeypatch):
+    kept = drawn_figure(monkeypatch, slipplan.figures.paper)
+    draw("fig6", stored_run, None, tmp_path / "fig6")
+    entries = [t.get_text() for legend in legends(kept[0]) for t in legend.get_texts()]
+    assert any("b = braking" in e and "d = driving" in e and "(right, left)" in e for e in entries)
+
+
+def table3_rows():
+    from slipplan.analysis.paper import TABLE3
+    from slipplan.simulation.augmented import INTEGRAL_NAMES
+
+    return pd.DataFrame(
+        [{"experiment": name, "status": "converged", **dict(zip(INTEGRAL_NAMES, paper, strict=True)),
+          **{f"{k}_paper": v for k, v in zip(INTEGRAL_NAMES, paper, strict=True)}}
+         for name, paper in TABLE3.items()]
+    )  # fmt: skip
+
+
+def test_the_table3_figure_has_no_minor_tick_labels_and_mathtext_titles(tmp_path, monkeypatch):
+    from matplotlib.ticker import NullFormatter
+
+    import slipplan.figures.table3
+
+    kept = drawn_figure(monkeypatch, slipplan.figures.table3)
+    slipplan.figures.table3.table3_figure(table3_rows(), tmp_path / "table3")
+    for axes in kept[0].axes:
+        assert isinstance(axes.yaxis.get_minor_formatter(), NullFormatter)
+        assert axes.get_title(loc="left").startswith("$")
+    assert_no_legend_covers_an_axes(kept[0])
+
+
+def test_the_robustness_cells_hold_at_most_four_characters_at_8_pt_or_more(tmp_path, monkeypatch):
+    import slipplan.figures.robustness
+    from slipplan.analysis.robustness import PERTURBATIONS
+
+    kept = drawn_figure(monkeypatch, slipplan.figures.robustness)
+    rows = [{"plan_experiment": plan, "plan_surface": "snow", "perturbation": p, "executed_surface": surface,
+             "position_error": 10.0 ** -k}
+            for plan in ("fig3", "fig6") for k, (p, surface) in enumerate(
+                [("none", "snow"), ("none", "ice"), *((p, "snow") for p in PERTURBATIONS)])]  # fmt: skip
+    slipplan.figures.robustness.robustness_figure(pd.DataFrame(rows), tmp_path / "robustness")
+    cells = [t for a in kept[0].axes for t in a.texts]
+    assert len(cells) == 2 * (2 + len(PERTURBATIONS))
+    assert all(len(t.get_text()) <= 4 and t.get_fontsize() >= 8 for t in cells)
+
+
+CONTROLLERS_SHOWN = ("open_loop", "tvlqr")
+MISMATCHES = ("none", "snow", "ice", "mass x1.1", "c1 x0.9")
+
+
+def tracking_table() -> pd.DataFrame:
+    """Two plans x MISMATCHES x two controllers; fig3 on ice is out of reach (tvlqr not driven)."""
+    rows = []
+    for name in ("fig3", "fig4"):
+        for k, perturbation in enumerate(MISMATCHES):
+            for c, controller in enumerate(CONTROLLERS_SHOWN):
+                out = name == "fig3" and perturbation == "ice"
+                rows.append({"plan_run_id": name, "plan_experiment": name, "plan_surface": "asphalt_dry",
+                             "perturbation": perturbation, "controller": controller, "noisy": False,
+                             "status": "unreachable" if out else "completed", "sample_period": 0.05,
+                             "run_id": f"{name}-{perturbation}-{controller}",
+                             "position_error": np.nan if out and c else 10.0 ** -(k + 3 * c)})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def test_the_tracking_overview_writes_one_number_per_cell(tmp_path, monkeypatch):
+    import slipplan.figures.tracking as tracking
+
+    kept = drawn_figure(monkeypatch, tracking)
+    table = tracking_table()
+    median, maximum = tracking.overview_grids(table)
+    assert list(median.columns) == ["none", "other surface", "mass", "c1"]
+    assert median.loc["tvlqr", "other surface"] == np.median([1e-4, 1e-4, 1e-5])  # fig3 on ice not driven
+    tracking.tracking_figure(table, tmp_path / "tracking")
+    for axes in kept[0].axes[:2]:
+        assert len(axes.texts) == len(CONTROLLERS_SHOWN) * 4
+    assert_no_legend_covers_an_axes(kept[0]) if legends(kept[0]) else None
+
+
+def test_the_tracking_detail_hatches_the_cells_not_driven_and_says_why(tmp_path, monkeypatch):
+    import slipplan.figures.tracking as tracking
+
+    kept = drawn_figure(monkeypatch, tracking)
+    tracking.tracking_detail_figure(tracking_table(), tmp_path / "tracking_detail")
+    open_loop, tvlqr = kept[0].axes[:2]
+    assert [p.get_hatch() for p in tvlqr.patches if p.get_hatch()] == ["///"]
+    assert not [p for p in open_loop.patches if p.get_hatch()]  # driven: framed instead
+    entries = [t.get_text() for legend in legends(kept[0]) for t in legend.get_texts()]
+    assert tracking.NOT_DRIVEN in entries and "target unreachable" in tracking.NOT_DRIVEN
+    assert_no_legend_covers_an_axes(kept[0])
+
+
+def test_tracking_paths_draws_one_titled_row_per_comma_separated_case_and_names_wheels_right_left(
+    tmp_path, monkeypatch
+):
+    import slipplan.figures.tracking_paths as paths
+    from slipplan.figures import cli
+
+    assert paths.parse_cases("fig3/mass x1.1, fig4/snow") == [("fig3", "mass x1.1"), ("fig4", "snow")]
+    assert paths.parse_cases(None) == [tuple(c.split("/")) for c in paths.DEFAULT_CASES]
+    table = tracking_table()
+    t = np.linspace(0.0, 1.0, 5)
+    trajectories = pd.concat([pd.DataFrame({"run_id": r, "t": t, "x": t, "y": t * e, "x_ref": t, "y_ref": t,
+                                            "u1": t, "u2": -t}) for r, e in zip(table["run_id"],
+                                            table["position_error"].fillna(1), strict=True)])  # fmt: skip
+    kept = drawn_figure(monkeypatch, paths)
+    argv = ["tracking_paths", "--table", "x", "--trajectories", "y", "--out", str(tmp_path / "paths")]
+    args = cli.parse(cli.parser(), [*argv, "--case", "fig3/mass x1.1,fig3/ice"])
+    paths.paths_figure(table, trajectories, paths.parse_cases(args.case), args.out)
+    fig = kept[0]
+    assert len(fig.axes) == 8
+    texts = [t.get_text() for t in shown_texts(fig)]
+    assert any("mass x1.1: feedback corrects the mismatch" in t for t in texts)
+    assert any("ice: target out of reach" in t for t in texts)
+    assert any("right wheel" in t for t in texts) and any("left wheel" in t for t in texts)
+    assert not any("wheel 1" in t or "wheel 2" in t for t in texts)
+    assert_no_legend_covers_an_axes(fig)

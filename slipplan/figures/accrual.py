@@ -28,17 +28,17 @@ def accrual_figure(run_dirs: list[str], out_stem) -> list[str]:
         a.set_xlabel("t [s]")
         a.set_ylabel("S(t) / S(T)")
         a.set_title(f"{case}: running slip integral", loc="left")
-        a.legend(fontsize=7, loc="upper left")
+        a.legend(loc="upper left")
     text = (
-        "Share of the slip integral int |A w_dot|^2 accrued by t; shaded: the 0S run's final stretch "
-        "in which a wheel brakes (red: both, orange: wheel 2 only, purple: wheel 1 only)."
+        r"Share of the slip integral $\int\|A\dot{w}\|^2dt$ accrued by t; shaded: the 0S run's final stretch "
+        "in which a wheel brakes (red: both, orange: the left wheel only, purple: the right wheel only)."
     )
     caption(fig, text)
     return save(fig, out_stem)
 
 
 def _shade_final_modes(ax, tr):
-    """Shade the final stretch in which a wheel brakes, one colour per (wheel 1, wheel 2) modes."""
+    """Shade the final stretch in which a wheel brakes, one colour per (right, left) wheel modes."""
     modes = list(zip(tr["mode1"].astype(str), tr["mode2"].astype(str), strict=True))
     t = tr["t"].to_numpy()
     end = len(modes) - 1

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from slipplan.figures.style import caption, new_figure, save
-from slipplan.simulation.augmented import INTEGRAL_LABELS, INTEGRAL_NAMES
+from slipplan.figures.style import INTEGRAL_MATH, caption, new_figure, save
+from slipplan.simulation.augmented import INTEGRAL_NAMES
 
 TAIL_STYLE = {"saturate": "-", "zero": "--", "literal": ":"}
 C4_COLOR = {0.0: "tab:blue", 0.02: "tab:orange", 0.04: "tab:green"}
@@ -24,18 +24,18 @@ def calibration_figure(table: pd.DataFrame, out_stem) -> list[str]:
                 grp = grp.sort_values("lateral_attenuation")
                 ratio = grp[f"{key}_ratio"].where(grp["converged"])
                 a.plot(grp["lateral_attenuation"], ratio, TAIL_STYLE[tail], marker="o", ms=3,
-                       color=C4_COLOR.get(round(c4, 3), "k"), label=f"{tail}, c4={c4:g}")  # fmt: skip
+                       color=C4_COLOR.get(round(c4, 3), "k"), label=f"{tail}, $c_4$={c4:g}")  # fmt: skip
             a.axhline(1.0, color="k", lw=0.8)
             values = rows[f"{key}_ratio"].where(rows["converged"]).dropna()
             if len(values) and values.max() / values.min() > 20:  # runaway literal-tail plans
                 a.set_yscale("log")
-            a.set_title(f"{case}: {INTEGRAL_LABELS[key]}", loc="left", fontsize=8)
-            a.set_xlabel("k_s")
+            a.set_title(f"{case}: {INTEGRAL_MATH[key]}", loc="left")
+            a.set_xlabel("$k_s$")
             a.set_ylabel("ours / paper")
-    ax[0].legend(fontsize=6, ncol=1)
+    ax[0].legend(ncol=1)
     text = (
-        "Ratio to Table 3 of each integral, four 0S rows, against the lateral attenuation k_s; "
-        "line style: friction tail, colour: c4 of Eq. 5; missing points: the run did not converge."
+        "Ratio to Table 3 of each integral, four 0S rows, against the lateral attenuation $k_s$; "
+        "line style: friction tail, colour: $c_4$ of Eq. 5; missing points: the run did not converge."
     )
     caption(fig, text)
     return save(fig, out_stem)

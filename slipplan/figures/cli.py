@@ -44,8 +44,8 @@ def paper_figure(figure: str) -> Entry:
 
 
 def tracking_paths(module: ModuleType, a: argparse.Namespace):
-    experiment, _, perturbation = a.case.partition("/")
-    return module.paths_figure(parquet(a.table), parquet(a.trajectories), experiment, perturbation, a.out)
+    cases = module.parse_cases(a.case)  # comma-separated
+    return module.paths_figure(parquet(a.table), parquet(a.trajectories), cases, a.out)
 
 
 #: figure name -> what it needs and draws; adding a figure is one entry
@@ -59,7 +59,10 @@ FIGURES = {
     "study": Entry("study", ("summary",), lambda m, a: m.study_figure(parquet(a.summary), a.out)),
     "slip_accrual": Entry("accrual", ("runs",), lambda m, a: m.accrual_figure(a.runs, a.out)),
     "tracking": Entry("tracking", ("table",), lambda m, a: m.tracking_figure(parquet(a.table), a.out)),
-    "tracking_paths": Entry("tracking", ("table", "trajectories"), tracking_paths),
+    "tracking_detail": Entry(
+        "tracking", ("table",), lambda m, a: m.tracking_detail_figure(parquet(a.table), a.out)
+    ),
+    "tracking_paths": Entry("tracking_paths", ("table", "trajectories"), tracking_paths),
 }
 
 
@@ -73,7 +76,11 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--table", help="results/table3.parquet, robustness.parquet, calibration.parquet, ...")
     ap.add_argument("--runs", nargs="*", help="run directories (for `slip_accrual`)")
     ap.add_argument("--trajectories", help="results/tracking/trajectories.parquet (for `tracking_paths`)")
-    ap.add_argument("--case", default="fig3/snow", help="tracking_paths: <experiment>/<perturbation>")
+    ap.add_argument(
+        "--case",
+        help="tracking_paths: <experiment>/<perturbation>, several comma-separated, one row each "
+        "(default: 'fig3/mass x1.1,fig3/snow': feedback works, every controller misses)",
+    )
     ap.add_argument("--out", required=True, help="output stem; .png and .pdf are written")
     ap.add_argument("--jobs", type=int, default=1, help="draw this many of the figures at a time")
     return ap

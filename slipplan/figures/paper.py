@@ -12,7 +12,10 @@ from slipplan.figures.style import (
     BASELINE_STYLE,
     OPTIMUM_STYLE,
     WHEEL_COLORS,
+    WHEEL_NAMES,
     caption,
+    figure_legend,
+    legend_above,
     new_figure,
     panel_label,
     save,
@@ -38,7 +41,12 @@ def load_run(run_dir: str | Path) -> tuple[pd.DataFrame, pd.Series]:
 
 
 TASK_LABELS = {"none": "primary task only", "energy": "with energy task", "slip": "with slip task"}
-WHEELS = {"1": "right wheel", "2": "left wheel"}  # wheel 1 is the right wheel (Sect. 4)
+WHEELS = {"1": WHEEL_NAMES[0], "2": WHEEL_NAMES[1]}  # wheel 1 is the right wheel (Sect. 4)
+#: What fig6's mode labels mean (their pair is (right wheel, left wheel), as Eq. 48's rows).
+MODES_LEGEND = (
+    "(right, left) wheel mode where it changes: b = braking, d = driving; "
+    f"(b,b)>(b,d): switches less than {MODE_MERGE * 100:g} cm apart"
+)
 
 
 def _label(summary: pd.Series) -> str:
@@ -69,15 +77,16 @@ def _optimum(run_dir, optimum_dir):
 def _caption_text(figure: str, s: pd.Series, base: pd.Series | None, opt=None, drawn=False) -> str:
     yd = ", ".join(f"{v:.3g}" for v in s["y_target"])
     text = (
-        f"{figure.replace('fig', 'Fig. ')}: {SURFACE_NAMES.get(s['surface'], s['surface'])}, y_d = ({yd}), "
+        f"{figure.replace('fig', 'Fig. ')}: {SURFACE_NAMES.get(s['surface'], s['surface'])}, $y_d$ = ({yd}), "
         f"T = {s['T']:g} s, objective {s['objective']}, stop rule {s['stop_rule']}; run {s['run_id']}"
     )
     if base is not None:
         text += f"; dashed: primary task only, run {base['run_id']}"
     if opt is not None:
         text += f"; {'dotted' if drawn else 'not drawn (within 1 % of this plan)'}: optimum {opt['run_id']}"
-    start_up = "the start-up from rest (|s_L| ~ 1 for microseconds) is left out"
-    return text + f". Slip panels start at t = {START_UP:g} T: {start_up}."
+    start_up = r"the start-up from rest ($|s_L|\approx1$ for microseconds) is left out"
+    text += f". Slip panels start at t = {START_UP:g} T: {start_up}"
+    return text + "."
 
 
 def _after_start(tr: pd.DataFrame) -> pd.DataFrame:
@@ -109,7 +118,7 @@ def draw_path(ax, tr, *, headings=True, modes=False, style=None, label=None):
 
 
 def _mark_modes(ax, tr):
-    """Write (wheel 1, wheel 2) modes, b = braking, d = driving, where the pair changes (as in Fig. 6).
+    """Write (right, left) wheel modes, b = braking, d = driving, where the pair changes (as in Fig. 6).
 
     Changes less than MODE_MERGE apart along the path (the start-up from rest switches
     within a microsecond) share one label: "(b,b)>(b,d)>(d,d)".
@@ -123,9 +132,9 @@ def _mark_modes(ax, tr):
             labels[-1][2] += f">({code[j]})"
         else:
             labels.append([x, y, f"({code[j]})"])
-    for x, y, text in labels:
-        ax.annotate(text, (x, y), xytext=(4, 6), textcoords="offset points", fontsize=7, color="tab:purple")
-        ax.plot(x, y, "o", ms=3, color="tab:purple")
+    for k, (x, y, text) in enumerate(labels):
+        ax.annotate(text, (x, y), xytext=(4, 6), textcoords="offset points", fontsize=8, color="tab:purple")
+        ax.plot(x, y, "o", ms=4, color="tab:purple", label=MODES_LEGEND if k == 0 else None)
 
 
 def draw_pair(ax, tr, cols, names, unit, style=None, suffix=""):
@@ -143,9 +152,9 @@ def _scale_to(ax, frames, cols):
 
 
 TIME_PANELS = (
-    (("u1", "u2"), "u [Nm]", "controls"),
-    (("s_L1", "s_L2"), "s_L [-]", "longitudinal wheel slips"),
-    (("s_S1", "s_S2"), "s_S [-]", "lateral wheel slips (slides)"),
+    (("u1", "u2"), "$u$ [N m]", "controls"),
+    (("s_L1", "s_L2"), "$s_L$ [-]", "longitudinal wheel slips"),
+    (("s_S1", "s_S2"), "$s_S$ [-]", "lateral wheel slips (slides)"),
 )
 
 
@@ -155,7 +164,6 @@ def _path_panel(ax, tr, s, base_tr, base_s, *, modes=False, opt_tr=None):
         draw_path(ax, base_tr, headings=False, style=BASELINE_STYLE, label=_label(base_s))
     if opt_tr is not None:
         draw_path(ax, opt_tr, headings=False, style=OPTIMUM_STYLE, label="optimum")
-    ax.legend(loc="best")
     panel_label(ax, "a", "platform path X-Y")
 
 
@@ -174,8 +182,54 @@ def _time_panels(axes, letters, tr, base_tr, suffix="", opt_tr=None):
             draw_pair(a, shown(opt_tr), cols, names, unit, style=OPTIMUM_STYLE, suffix=" (optimum)")
         if k > 0:
             _scale_to(a, frames, cols)
-        a.legend(ncol=2, fontsize=6)
         panel_label(a, letters[k], title)
+
+
+def _legend(fig, path_ax, top: float) -> None:
+    """One legend above the panels: the runs' line styles and the heading marks (from the path panel,
+    drawn black), the modes of fig6, and the wheels' colours of the time panels."""
+    from matplotlib.lines import Line2D
+
+    arrow = Line2D([], [], color="tab:green", marker=r"$\rightarrow$", markersize=14, linestyle="none")
+    shown, modes = [], []
+    for handle, text in zip(*path_ax.get_legend_handles_labels(), strict=True):
+        if text == MODES_LEGEND:
+            modes.append((handle, text))
+        else:
+            shown.append((arrow if text == "orientation" else handle, text))
+    shown.sort(key=lambda entry: entry[1] == "orientation")  # the runs first
+    shown += [(Line2D([], [], color=c), n) for c, n in zip(WHEEL_COLORS, WHEEL_NAMES, strict=True)]
+    figure_legend(fig, *zip(*shown, strict=True), top=top, ncol=len(shown))
+    if modes:  # a second line: what fig6's mode labels mean
+        figure_legend(fig, *zip(*modes, strict=True), top=top - 0.03, ncol=1)
+
+
+def _orientation_panel(ax, tr, s, base_tr, base_s, opt_tr) -> None:
+    ax.plot(tr["t"], tr["theta"], color="k", label=_label(s))
+    if base_tr is not None:
+        ax.plot(base_tr["t"], base_tr["theta"], color="k", label=_label(base_s), **BASELINE_STYLE)
+    if opt_tr is not None:
+        ax.plot(opt_tr["t"], opt_tr["theta"], color="k", label="optimum", **OPTIMUM_STYLE)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$\theta$ [rad]")
+    panel_label(ax, "b", "orientation")
+
+
+VELOCITIES = (("dx", r"$\dot{x}$", "tab:orange"), ("dy", r"$\dot{y}$", "tab:brown"))
+
+
+def _velocity_panel(ax, tr) -> None:
+    """The planar velocities and, on their own axis (one unit per axis), the heading rate."""
+    for col, name, color in VELOCITIES:
+        ax.plot(tr["t"], tr[col], color=color, label=name)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("velocity [m/s]")
+    turn = ax.twinx()
+    turn.plot(tr["t"], tr["dtheta"], color="tab:green", label=r"$\dot{\theta}$")
+    turn.set_ylabel(r"$\dot{\theta}$ [rad/s]", color="tab:green")
+    turn.grid(False)
+    legend_above(ax, ncol=3, handles=ax.get_lines() + turn.get_lines())
+    panel_label(ax, "f", "platform velocities")
 
 
 def six_panel(figure: str, run_dir, base_dir=None, out_stem=None, optimum_dir=None) -> list[str]:
@@ -185,29 +239,13 @@ def six_panel(figure: str, run_dir, base_dir=None, out_stem=None, optimum_dir=No
     opt_tr, opt_s, drawn = _optimum(run_dir, optimum_dir)
     shown_opt = opt_tr if drawn else None
     fig, ax = new_figure(3, 2)
-    fig.subplots_adjust(right=0.93)  # room for panel (f)'s heading-rate axis on the right
+    top = 0.89 if figure == "fig6" else 0.91  # room for the legend (two lines with fig6's modes)
+    fig.subplots_adjust(right=0.93, top=top, bottom=0.12)  # right: panel (f)'s heading-rate axis
     _path_panel(ax[0], tr, s, base_tr, base_s, modes=figure == "fig6", opt_tr=shown_opt)
-    ax[1].plot(tr["t"], tr["theta"], color="k", label=_label(s))
-    if base_dir:
-        ax[1].plot(base_tr["t"], base_tr["theta"], color="k", label=_label(base_s), **BASELINE_STYLE)
-        ax[1].legend()
-    ax[1].set_xlabel("t [s]")
-    ax[1].set_ylabel("theta [rad]")
-    panel_label(ax[1], "b", "orientation")
-    if shown_opt is not None:
-        ax[1].plot(opt_tr["t"], opt_tr["theta"], color="k", label="optimum", **OPTIMUM_STYLE)
-        ax[1].legend()
+    _orientation_panel(ax[1], tr, s, base_tr, base_s, shown_opt)
     _time_panels(ax[2:5], "cde", tr, base_tr, opt_tr=shown_opt)
-    for col, name, color in (("dx", "dx/dt", "tab:blue"), ("dy", "dy/dt", "tab:red")):
-        ax[5].plot(tr["t"], tr[col], color=color, label=name)
-    ax[5].set_xlabel("t [s]")
-    ax[5].set_ylabel("velocity [m/s]")
-    turn = ax[5].twinx()  # the heading rate on its own axis: one unit per axis
-    turn.plot(tr["t"], tr["dtheta"], color="tab:green", label="dtheta/dt")
-    turn.set_ylabel("dtheta/dt [rad/s]", color="tab:green")
-    turn.grid(False)
-    ax[5].legend(handles=ax[5].get_lines() + turn.get_lines(), ncol=3)
-    panel_label(ax[5], "f", "platform velocities")
+    _velocity_panel(ax[5], tr)
+    _legend(fig, ax[0], top=0.995)
     caption(fig, _caption_text(figure, s, base_s, opt_s, drawn))
     return save(fig, out_stem or figure)
 
@@ -219,9 +257,10 @@ def four_panel(figure: str, run_dir, base_dir=None, out_stem=None, optimum_dir=N
     opt_tr, opt_s, drawn = _optimum(run_dir, optimum_dir)
     shown_opt = opt_tr if drawn else None
     fig, ax = new_figure(2, 2, height=7.0)
-    fig.subplots_adjust(bottom=0.13)
+    fig.subplots_adjust(bottom=0.15, top=0.89)
     _path_panel(ax[0], tr, s, base_tr, base_s, opt_tr=shown_opt)
     _time_panels(ax[1:4], "bcd", tr, base_tr, suffix=f" ({_label(s)})", opt_tr=shown_opt)
+    _legend(fig, ax[0], top=0.995)
     caption(fig, _caption_text(figure, s, base_s, opt_s, drawn))
     return save(fig, out_stem or figure)
 

@@ -7,18 +7,20 @@ import pandas as pd
 from matplotlib.colors import LogNorm
 
 from slipplan.analysis.robustness import PERTURBATIONS
-from slipplan.figures.style import caption, new_figure, save
+from slipplan.figures.style import caption, new_figure, pretty, save, short
 from slipplan.model.surfaces import SURFACES
+
+CELL_FONT = 9  # [pt] the numbers in the cells
 
 
 def _heatmap(ax, grid: pd.DataFrame, norm, title: str):
     image = ax.imshow(grid.to_numpy(dtype=float), norm=norm, cmap="viridis", aspect="auto")
-    ax.set_xticks(range(grid.shape[1]), grid.columns, rotation=35, ha="right")
+    ax.set_xticks(range(grid.shape[1]), [pretty(str(c)) for c in grid.columns], rotation=35, ha="right")
     ax.set_yticks(range(grid.shape[0]), grid.index)
     for (i, j), v in np.ndenumerate(grid.to_numpy(dtype=float)):
-        ax.text(
-            j, i, f"{v:.2g}", ha="center", va="center", fontsize=6, color="w" if v < norm.vmax / 30 else "k"
-        )
+        if np.isfinite(v):
+            dark = norm(max(v, norm.vmin)) < 0.5  # the lower half of viridis is dark
+            ax.text(j, i, short(v), ha="center", va="center", fontsize=CELL_FONT, color="w" if dark else "k")
     ax.set_title(title, loc="left")
     ax.grid(False)
     return image
@@ -26,8 +28,8 @@ def _heatmap(ax, grid: pd.DataFrame, norm, title: str):
 
 def robustness_figure(table: pd.DataFrame, out_stem) -> list[str]:
     """(a) plan x executed surface, (b) plan x perturbation of its own surface; |(x, y)(T) - y_d| [m]."""
-    fig, ax = new_figure(1, 2, width=14, height=6.0)
-    fig.subplots_adjust(left=0.16, right=0.92, bottom=0.24, wspace=0.62)  # row labels: plan (surface)
+    fig, ax = new_figure(1, 2, width=15, height=7.0)
+    fig.subplots_adjust(left=0.15, right=0.92, bottom=0.2, wspace=0.55)  # row labels: plan (surface)
     table = table.assign(
         plan=table["plan_experiment"] + " (" + table["plan_surface"] + ")"
     )  # its own surface
@@ -46,6 +48,6 @@ def robustness_figure(table: pd.DataFrame, out_stem) -> list[str]:
     _heatmap(ax[0], surfaces, norm, "(a) plan run open loop on each surface")
     image = _heatmap(ax[1], perturbed, norm, "(b) its own surface, with a parameter error")
     fig.colorbar(image, ax=ax, label="terminal position error [m] (log scale)", fraction=0.03)
-    caption(fig, "Each paper plan (its lambda, no re-planning) simulated on another surface or robot; "
-                 "in (a) the cell of a plan's own surface is its planning error.")  # fmt: skip
+    text = "Each paper plan (its λ, no re-planning) simulated on another surface or robot; in (a) the cell "
+    caption(fig, text + "of a plan's own surface is its planning error. Cells: the error in m.")
     return save(fig, out_stem)

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from slipplan.figures.style import caption, new_figure, save
+from slipplan.figures.style import INTEGRAL_MATH, INTEGRAL_UNITS_MATH, caption, new_figure, save
 from slipplan.model.surfaces import SURFACES
-from slipplan.simulation.augmented import INTEGRAL_LABELS, INTEGRAL_NAMES, INTEGRAL_UNITS
+from slipplan.simulation.augmented import INTEGRAL_NAMES
 
 LOG_SCALE = {"energy_int": True, "slip_int": True, "motion_int": False, "smooth_int": True}
 PANELS = tuple(  # one line per (objective, order), medians over converged runs
-    (key, f"{INTEGRAL_LABELS[key]} [{INTEGRAL_UNITS[key]}]", LOG_SCALE[key]) for key in INTEGRAL_NAMES
+    (key, f"{INTEGRAL_MATH[key]} [{INTEGRAL_UNITS_MATH[key]}]", LOG_SCALE[key]) for key in INTEGRAL_NAMES
 )
 MARKERS = {"ecsa": "o", "robust": "s", "optimal": "^"}  # one marker per planning method
 METHOD_PANELS = (  # one line per planner.method
@@ -52,8 +52,8 @@ def study_figure(summary: pd.DataFrame, out_stem) -> list[str]:
     for a, (_, label, _) in zip(ax, PANELS + METHOD_PANELS, strict=True):
         a.set_xticks(xs, surfaces, rotation=35, ha="right")
         a.set_title(label.split(" [")[0] + " by surface (Table 2)", loc="left")
-    ax[0].legend(ncol=3, fontsize=6)
-    ax[len(PANELS)].legend(fontsize=7)
+    ax[0].legend(ncol=3)
+    ax[len(PANELS)].legend()
     n, n_conv = len(df), int(df["converged"].sum())
     caption(
         fig,

@@ -1,4 +1,6 @@
-"""The closed-loop tracking figures: the mismatch matrix and the paths of one telling case.
+"""The closed-loop tracking figures: the mismatch matrix at a glance (controllers x mismatch groups)
+and in detail (one heat map per controller); the paths of chosen cases are in
+:mod:`slipplan.figures.tracking_paths`.
 
 The controllers, their order and their labels are the registry's
 (:mod:`slipplan.tracking.controllers`); a controller's colour is its place there.
@@ -12,9 +14,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.colors import LogNorm
 
-from slipplan.analysis.tracking import BASELINE
+from slipplan.analysis.tracking import BASELINE, UNREACHABLE
 from slipplan.figures.robustness import _heatmap
-from slipplan.figures.style import caption, new_figure, save
+from slipplan.figures.style import caption, figure_legend, new_figure, pretty, save
 from slipplan.model.surfaces import SURFACES
 from slipplan.tracking.controllers import CONTROLLERS, in_order, label
 
@@ -58,9 +60,24 @@ def mismatch_order(name: str) -> tuple:
     return (2, KINDS.index(kind) if kind in KINDS else len(KINDS), number)
 
 
+def mismatch_group(name: str) -> str:
+    """The group of a mismatch in the overview: 'none', 'other surface' or the parameter ('mass', ...)."""
+    if name == "none":
+        return "none"
+    if name in SURFACES:
+        return "other surface"
+    return name.rpartition(" ")[0] or name
+
+
+def _clean(table: pd.DataFrame) -> pd.DataFrame:
+    """The noise-free rows, each with its plan's name: 'fig3 (asphalt_dry)'."""
+    clean = table[~table["noisy"]]
+    return clean.assign(plan=clean["plan_experiment"] + " (" + clean["plan_surface"] + ")")
+
+
 def matrix_grids(table: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """controller -> plan x perturbation grid of the noise-free terminal position error [m]."""
-    clean = table[~table["noisy"]].assign(plan=table["plan_experiment"] + " (" + table["plan_surface"] + ")")
+    clean = _clean(table)
     plans = list(dict.fromkeys(clean.sort_values("plan_run_id")["plan"]))
     perturbations = sorted(dict.fromkeys(clean["perturbation"]), key=mismatch_order)
     grids = {}
@@ -72,29 +89,108 @@ def matrix_grids(table: pd.DataFrame) -> dict[str, pd.DataFrame]:
     return grids
 
 
-def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
-    """One panel per controller: plan x mismatch, the noise-free terminal position error (log colour)."""
-    grids = matrix_grids(table)
-    fig, ax = new_figure(len(grids), 1, width=12, height=4.2 * len(grids))
-    fig.subplots_adjust(left=0.2, right=0.9, top=0.97, bottom=0.07, hspace=0.55)
-    values = np.concatenate([g.to_numpy(dtype=float).ravel() for g in grids.values()])
+NOT_DRIVEN = "not driven: target unreachable on the true surface in T"
+UNREACHABLE_FRAME = "target unreachable in T (the plan, open loop, still driven)"
+HATCH = dict(fill=False, hatch="///", edgecolor="0.55", linewidth=0.0)
+OWN = "the plan's own surface: its cell is the column 'none'"
+OWN_SURFACE = dict(facecolor="0.88", edgecolor="none")
+
+
+def overview_grids(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(median, maximum) noise-free terminal position error [m]: controller x mismatch group, over the
+    plans and the mismatches of the group that the controller drove (NaN: it drove none)."""
+    clean = _clean(table)
+    groups = clean["perturbation"].map(mismatch_group)
+    mismatches = sorted(dict.fromkeys(clean["perturbation"]), key=mismatch_order)
+    order = list(dict.fromkeys(map(mismatch_group, mismatches)))
+    controllers = in_order(clean["controller"])
+    by = clean.assign(group=groups).groupby(["controller", "group"])["position_error"]
+    return tuple(
+        getattr(by, how)().unstack().reindex(index=controllers, columns=order).rename(index=label)
+        for how in ("median", "max")
+    )
+
+
+def _mark_missing(axis, grid: pd.DataFrame, unreachable: set | None = None) -> None:
+    """Hatch the NaN cells that are out of reach (all NaN cells if ``unreachable`` is None); grey the
+    others (the plan's own surface: its cell is the column 'none')."""
+    from matplotlib.patches import Rectangle
+
+    for i, j in zip(*np.nonzero(~np.isfinite(grid.to_numpy(dtype=float))), strict=True):
+        out = unreachable is None or (grid.index[i], grid.columns[j]) in unreachable
+        axis.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, **(HATCH if out else OWN_SURFACE)))
+
+
+def _norm(grids) -> LogNorm:
+    values = np.concatenate([g.to_numpy(dtype=float).ravel() for g in grids])
     positive = values[np.isfinite(values) & (values > 0)]
-    norm = LogNorm(vmin=max(positive.min(), 1e-6), vmax=positive.max())
-    image = None
-    unreachable = table[(~table["noisy"]) & (table["status"] == "unreachable")]
-    for axis, (name, grid) in zip(ax, grids.items(), strict=True):
-        image = _heatmap(axis, grid, norm, f"{label(name)}: terminal position error [m], no noise")
-        marked = unreachable[unreachable["controller"] == name].assign(
-            plan=unreachable["plan_experiment"] + " (" + unreachable["plan_surface"] + ")"
-        )
-        for plan, pert in zip(marked["plan"], marked["perturbation"], strict=True):
-            axis.add_patch(_cross(grid.index.get_loc(plan), grid.columns.get_loc(pert)))
-    fig.colorbar(image, ax=ax, label="terminal position error [m] (log scale)", fraction=0.025)
+    return LogNorm(vmin=max(positive.min(), 1e-6), vmax=positive.max())
+
+
+def _legend_patches(detail: bool):
+    from matplotlib.patches import Patch
+
+    patches = [Patch(label=NOT_DRIVEN, **HATCH)]
+    if detail:
+        patches += [Patch(fill=False, edgecolor="tab:red", linewidth=1.2, label=UNREACHABLE_FRAME)]
+        patches += [Patch(label=OWN, **OWN_SURFACE)]
+    return patches
+
+
+def _not_driven_note(table: pd.DataFrame) -> str:
+    clean = _clean(table)
+    feedback = clean[clean["controller"] != BASELINE]
+    cells = feedback.drop_duplicates(["plan", "perturbation"])
+    missing = int((cells["status"] == UNREACHABLE).sum())
+    return f"{missing} of {len(cells)} (plan, mismatch) cells are out of reach: only the plan is driven there"
+
+
+def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
+    """At a glance: controller x mismatch group, (a) the median and (b) the maximum terminal error."""
+    grids = overview_grids(table)
+    height = 2.3 + 0.5 * len(grids[0])
+    fig, ax = new_figure(1, 2, width=13, height=height)
+    fig.subplots_adjust(left=0.11, right=0.9, top=1 - 0.6 / height, bottom=1.45 / height, wspace=0.3)
+    norm = _norm(grids)
+    for axis, grid, title in zip(ax, grids, ("(a) median", "(b) maximum"), strict=True):
+        image = _heatmap(axis, grid, norm, f"{title} terminal position error [m]")
+        _mark_missing(axis, grid)
+        axis.set_xticks(range(grid.shape[1]), [pretty(g) for g in grid.columns], rotation=30, ha="right")
+    fig.colorbar(image, ax=ax, label="[m] (log scale)", fraction=0.03)
+    if any(g.isna().to_numpy().any() for g in grids):
+        figure_legend(fig, _legend_patches(False), top=0.995, ncol=1)
     caption(
         fig,
-        "Each paper plan driven in closed loop (Ts = "
-        f"{table['sample_period'].iloc[0] * 1e3:g} ms) on a true model with one mismatch; "
-        "a red frame: the true surface cannot reach the target in T (friction bound).",
+        f"Each paper plan driven in closed loop (Ts = {table['sample_period'].iloc[0] * 1e3:g} ms, no noise) "
+        "on a true model with one mismatch; a cell pools the plans and the mismatch values of its group "
+        f"that the controller drove. {_not_driven_note(table)}. Per plan: tracking_detail.",
+    )
+    return save(fig, out_stem)
+
+
+def tracking_detail_figure(table: pd.DataFrame, out_stem) -> list[str]:
+    """One panel per controller: plan x mismatch, the noise-free terminal position error (log colour)."""
+    grids = matrix_grids(table)
+    fig, ax = new_figure(len(grids), 1, width=13, height=4.4 * len(grids) + 0.8)
+    fig.subplots_adjust(left=0.2, right=0.9, top=1 - 0.5 / fig.get_figheight(), bottom=0.06, hspace=0.55)
+    norm = _norm(grids.values())
+    unreachable = _clean(table)
+    unreachable = unreachable[unreachable["status"] == UNREACHABLE]
+    for axis, (name, grid) in zip(ax, grids.items(), strict=True):
+        image = _heatmap(axis, grid, norm, f"{label(name)}: terminal position error [m], no noise")
+        marked = unreachable[unreachable["controller"] == name]
+        _mark_missing(axis, grid, set(zip(marked["plan"], marked["perturbation"], strict=True)))
+        cells = zip(marked["plan"], marked["perturbation"], marked["position_error"], strict=True)
+        for plan, pert, error in cells:
+            if np.isfinite(error):  # driven although out of reach: framed
+                axis.add_patch(_cross(grid.index.get_loc(plan), grid.columns.get_loc(pert)))
+    fig.colorbar(image, ax=ax, label="terminal position error [m] (log scale)", fraction=0.025)
+    figure_legend(fig, _legend_patches(True), top=1.0, ncol=3)
+    caption(
+        fig,
+        f"Each paper plan driven in closed loop (Ts = {table['sample_period'].iloc[0] * 1e3:g} ms) on a true "
+        "model with one mismatch; hatched: not driven, the true surface cannot reach the target in T "
+        "(friction bound); framed red: such a cell driven by the plan open loop.",
     )
     return save(fig, out_stem)
 
@@ -108,38 +204,7 @@ def _cross(i: int, j: int):
 def paths_figure(
     table: pd.DataFrame, trajectories: pd.DataFrame, experiment: str, perturbation: str, out_stem
 ) -> list[str]:
-    """One cell (noise-free): the paths, the tracking error against t and the applied torques."""
-    cell = table[
-        (table["plan_experiment"] == experiment) & (table["perturbation"] == perturbation) & (~table["noisy"])
-    ]
-    if cell.empty:
-        raise ValueError(f"no noise-free cell {experiment!r} / {perturbation!r} in the tracking table")
-    fig, ax = new_figure(2, 2, width=11, height=8)
-    reference_drawn = False
-    order = {name: i for i, name in enumerate(in_order(cell["controller"]))}
-    for row in sorted(cell.itertuples(), key=lambda r: order[r.controller]):
-        run = trajectories[trajectories["run_id"] == row.run_id]
-        style, name = controller_style(row.controller), label(row.controller)
-        if not reference_drawn:
-            ax[0].plot(run["x_ref"], run["y_ref"], color="k", linewidth=2.2, alpha=0.35, label="reference")
-            reference_drawn = True
-        ax[0].plot(run["x"], run["y"], label=f"{name} ({row.position_error:.2g} m)", **style)
-        error = np.hypot(run["x"] - run["x_ref"], run["y"] - run["y_ref"])
-        ax[1].semilogy(run["t"], np.maximum(error, 1e-9), label=name, **style)
-        ax[2].step(run["t"], run["u1"], where="post", label=name, **style)
-        ax[3].step(run["t"], run["u2"], where="post", label=name, **style)
-    target = cell.iloc[0]
-    ax[0].set(
-        xlabel="x [m]", ylabel="y [m]", title=f"(a) paths: {experiment} on {perturbation}", aspect="equal"
-    )
-    ax[1].set(xlabel="t [s]", ylabel="|(x, y) - (x, y)_ref| [m]", title="(b) tracking error")
-    ax[2].set(xlabel="t [s]", ylabel="u1 [N m]", title="(c) torque of wheel 1 (held)")
-    ax[3].set(xlabel="t [s]", ylabel="u2 [N m]", title="(d) torque of wheel 2 (held)")
-    for axis in ax:
-        axis.legend()
-    caption(
-        fig,
-        f"{experiment}'s plan (made on {target['plan_surface']}) driven on {perturbation} at Ts = "
-        f"{target['sample_period'] * 1e3:g} ms; the legend gives each terminal position error.",
-    )
-    return save(fig, out_stem)
+    """The paths of one case: :func:`slipplan.figures.tracking_paths.paths_figure` with one row."""
+    from slipplan.figures.tracking_paths import paths_figure as cases_figure
+
+    return cases_figure(table, trajectories, [(experiment, perturbation)], out_stem)
