@@ -48,7 +48,7 @@ bench: $(STAMP)
 	$(BIN)/python scripts/measured.py bench benchmarks/results.json
 
 clean:
-	rm -rf results logs .snakemake paper_figures/*.png paper_figures/*.pdf
+	rm -rf results logs .snakemake paper_figures/*.png paper_figures/*.pdf report.html
 
 # numba's on-disk cache keys a kernel by its own file only: after editing slip.py, dynamics.py or
 # basis.py, the kernels of other files that call them would load stale code. This removes it.

@@ -1,12 +1,17 @@
 """slipplan: motion planning of a wheeled mobile robot whose wheels slip (Zadarnowska 2016).
 
-The public API, importable from here (each name is loaded on first use, so that ``import slipplan``
-and the command-line tools start fast):
+docs/api.md is the guide to this API, with a runnable example of each part.  The public API,
+importable from here (each name is loaded on first use, so that ``import slipplan`` and the
+command-line tools start fast):
 
     plan, PlanningProblem, PlannerOptions, PlanResult, Status     slipplan.planning
     simulate, IntegratorOptions, SimulationResult                 slipplan.simulation.simulate
     SlipModel, Robot, PIONEER_2DX, Surface, SURFACES, FourierBasis  slipplan.model
     EnergyTask, SlipTask                                          slipplan.planning.objectives
+
+Closed-loop tracking of a plan is :mod:`slipplan.tracking` (``sample_plan``, ``CONTROLLERS``,
+``true_model``, ``closed_loop``); :func:`slipplan.app.compose.experiment_spec` gives a paper
+run's problem and options as the ``slipplan`` command composes them.
 
 The layers, bottom first: ``model`` (robot, surfaces, slip, dynamics, basis), ``simulation``
 (augmented system, integrators, switches), ``planning`` (problem, methods, objectives),

@@ -107,9 +107,8 @@ def test_hydra_rejects_unknown_names_keys_and_types_by_their_full_key(override, 
 
 def test_every_config_file_is_in_a_known_group():
     groups = {p.name for p in CONF_DIR.iterdir() if p.is_dir()}
-    assert groups == {  # surface and robot: registered from slipplan.model's SURFACES and ROBOTS
+    assert groups == {  # surface, robot, objective: registered from SURFACES, ROBOTS and the tasks' DECAY1
         "scenario",
-        "objective",
         "basis",
         "planner",
         "experiment",
@@ -120,7 +119,7 @@ def test_every_config_file_is_in_a_known_group():
         "help/slipplan.yaml",  # `slipplan --help`
         "launcher/slurm.yaml",  # the submitit launcher
     ]
-    assert not (CONF_DIR / "surface").exists() and not (CONF_DIR / "robot").exists()  # no second copy
+    assert not any((CONF_DIR / g).exists() for g in ("surface", "robot", "objective"))  # no second copy
 
 
 @pytest.mark.parametrize("objective, gamma1", [("none", 0.0), ("energy", 0.01), ("slip", 2.5)])

@@ -3,7 +3,7 @@
 ``calibration_table`` turns the stored runs of conf/sweep/calibration.yaml into one
 row per setting (k_s, c4, friction tail) and case (the sweep's experiments: Table 3's 0S rows),
 with the four integrals and their ratios to the paper; ``choose_setting`` applies the criterion
-of docs/calibration.md to it.
+of docs/results.md ("Calibrating the open values against Table 3") to it.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ ADMISSIBLE = {"friction_tail": "saturate", "c4": 0.0}
 #: Among those: energy and motion within this of the paper in every row ...
 HELD = {"energy_int": 0.03, "motion_int": 0.03}
 #: ... and the smallest worst |log ratio| of the slip integral over these rows (2(a) cannot be fit:
-#: no admissible setting brings it past ~0.6 of the paper's; see docs/calibration.md).
+#: no admissible setting brings it past ~0.6 of the paper's; see docs/results.md).
 FITTED = ["table3_1a", "table3_1b", "table3_2b"]
 
 

@@ -1,4 +1,5 @@
-"""A Hydra callback: a multirun ends with one ``summary.parquet`` of all its runs in its output root."""
+"""A Hydra callback: a multirun ends with one ``summary.parquet`` of all its runs in its output root,
+and one line: how many runs, how many were stored and sound (skipped), how they ended, where the table is."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ from pathlib import Path
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
+
+from slipplan.app import console
 
 
 class MultirunSummary(Callback):
@@ -22,4 +25,4 @@ class MultirunSummary(Callback):
             return
         frame = combine(inputs).sort_values("run_id", kind="stable", ignore_index=True)
         write_parquet(frame, root / "summary.parquet", inputs_provenance(inputs))
-        print(f"slipplan: {len(inputs)} runs; their summary: {root / 'summary.parquet'}", file=sys.stderr)
+        print(console.summary_line(len(inputs), root / "summary.parquet"), file=sys.stderr)

@@ -6,7 +6,8 @@ slipplan-batch --sweep study --chunk 0 --chunks 21
 
 Every job of a command line is composed and validated before the first one
 runs; any config error ends the command with exit code 2 and one line naming
-the dotted key.
+the dotted key.  A run already stored and sound is skipped, so the same command
+resumes; what the command prints and its exit codes: :mod:`slipplan.app.console`.
 """
 
 from __future__ import annotations
@@ -20,13 +21,16 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
+from slipplan.app import console
 from slipplan.app.compose import CONF_DIR
-from slipplan.app.config import ConfigError, RunSpec, register_configs, to_run_spec
+from slipplan.app.config import CONSOLE_KEYS, ConfigError, RunSpec, register_configs, to_run_spec
 
 log = logging.getLogger("slipplan")
 CONFIG_ERROR_EXIT = 2
 #: Hydra flags after which nothing runs (help, printing the config, completion).
 NO_RUN_FLAGS = ("help", "hydra_help", "version", "cfg", "info", "shell_completion")
+#: slipplan's own flags, read before Hydra parses the command line: each is a config key's value.
+OWN_FLAGS = {"-v": "verbose=true", "--verbose": "verbose=true"}
 
 
 def execute(spec: RunSpec, root: Path) -> Path:
@@ -35,21 +39,26 @@ def execute(spec: RunSpec, root: Path) -> Path:
     from slipplan.planning import plan
 
     check_writable(root)
-    log.info("run %s: %s on %s, objective %s", spec.run_id, spec.scenario, spec.surface, spec.objective)
+    log.info("run %s: %s on %s, objective %s", spec.run_id, spec.scenario, spec.surface, spec.objective,
+             extra=console.DETAIL)  # fmt: skip
     result = plan(spec.problem, spec.options, n_output=spec.n_output)
     try:
         out = write_run(spec, result, root)
     except OSError as err:  # a full disk: the summary, written last, is not there, so the run is incomplete
         _exit_io(f"could not store run {spec.run_id} in {root / spec.run_id}: {err.strerror or err}")
-    log.info(
-        "%s: %s, %d iterations, |0e| = %.2e -> %s",
-        spec.run_id,
-        result.status.name,
-        result.iterations,
-        result.final_error,
-        out,
-    )
+    outcome = (spec.run_id, result.status.name, result.iterations, result.final_error, out, result.message)
+    console.report(console.Outcome(*outcome))
     return out
+
+
+def run_or_skip(spec: RunSpec, root: Path) -> None:
+    """Plan and store ``spec`` unless ``root/run_id`` holds it stored and sound; then report it as stored."""
+    from slipplan.app.store import stored_run_is_complete
+
+    if stored_run_is_complete(root / spec.run_id):
+        console.report(console.stored_outcome(root / spec.run_id))
+    else:
+        execute(spec, root)
 
 
 IO_ERROR_EXIT = 1
@@ -86,7 +95,13 @@ def _spec_or_exit(cfg: DictConfig) -> RunSpec:
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def app(cfg: DictConfig) -> None:
-    execute(_spec_or_exit(cfg), Path(cfg.output_root))
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    console.set_console(bool(cfg.verbose))  # after Hydra configured this job's logging
+    console.SESSION.strict = bool(cfg.strict)
+    console.SESSION.multirun = HydraConfig.get().mode == RunMode.MULTIRUN
+    run_or_skip(_spec_or_exit(cfg), Path(cfg.output_root))
 
 
 def _preflight(argv: list[str]) -> None:
@@ -114,10 +129,21 @@ def _preflight(argv: list[str]) -> None:
 
 
 def main() -> None:
-    register_configs()
-    sys.argv[1:] = with_multirun_root(sys.argv[1:])
-    _preflight(sys.argv[1:])
-    app()
+    """``slipplan``: exit 0 when every run is stored (whatever its status), 1 on an I/O error, 2 on a
+    config error, 3 with ``strict=true`` when a run did not converge, 130 after Ctrl-C."""
+    try:
+        register_configs()
+        sys.argv[1:] = with_multirun_root(with_own_flags(sys.argv[1:]))
+        _preflight(sys.argv[1:])
+        app()
+    except KeyboardInterrupt:
+        console.interrupted_exit()
+    console.strict_exit()
+
+
+def with_own_flags(argv: list[str]) -> list[str]:
+    """``-v`` (``--verbose``) as the override it stands for: ``verbose=true``."""
+    return [OWN_FLAGS.get(arg, arg) for arg in argv]
 
 
 def with_multirun_root(argv: list[str]) -> list[str]:
@@ -130,8 +156,9 @@ def with_multirun_root(argv: list[str]) -> list[str]:
     args, _ = get_args_parser().parse_known_args(argv)
     if not args.multirun or any(o.split("=", 1)[0].lstrip("+") == "output_root" for o in args.overrides):
         return argv
-    words = re.sub(r"[^A-Za-z0-9.-]+", "_", "_".join(sorted(args.overrides))).strip("_")[:60] or "default"
-    digest = hashlib.sha256(" ".join(sorted(args.overrides)).encode()).hexdigest()[:6]
+    runs = sorted(o for o in args.overrides if o.split("=", 1)[0].lstrip("+~") not in CONSOLE_KEYS)
+    words = re.sub(r"[^A-Za-z0-9.-]+", "_", "_".join(runs)).strip("_")[:60] or "default"
+    digest = hashlib.sha256(" ".join(runs).encode()).hexdigest()[:6]
     return [*argv, f"output_root=results/multirun/{words}-{digest}"]
 
 

@@ -1,10 +1,11 @@
 """Structured configs (the schema of conf/) and their conversion to the planner's types.
 
 Only :mod:`slipplan.app` knows Hydra/OmegaConf.  The schema takes its defaults from the core's
-own dataclasses, the allowed values come from :mod:`slipplan.validation`, and the ``surface``
+own dataclasses, the allowed values come from :mod:`slipplan.validation`, the ``surface``
 and ``robot`` config groups are registered from Table 2 and the robot registry of
-:mod:`slipplan.model`, so none of them is written twice.  Every planner key is the name of a
-field of :class:`~slipplan.planning.problem.PlannerOptions` or
+:mod:`slipplan.model`, and the ``objective`` group from the secondary tasks' own decay rates
+(:data:`slipplan.planning.objectives.DECAY1`), so none of them is written twice.  Every planner
+key is the name of a field of :class:`~slipplan.planning.problem.PlannerOptions` or
 :class:`~slipplan.simulation.simulate.IntegratorOptions`.  ``to_run_spec`` validates
 everything before any computation and names a bad value by its full dotted key.
 """
@@ -26,7 +27,7 @@ from slipplan.model.params import FRICTION_TAILS, SlipModel
 from slipplan.model.robot import ROBOTS, Robot
 from slipplan.model.surfaces import SURFACES, Surface
 from slipplan.planning.methods import METHODS as PLANNER_METHODS
-from slipplan.planning.objectives import OBJECTIVES, make_task
+from slipplan.planning.objectives import DECAY1, OBJECTIVES, make_task
 from slipplan.planning.problem import N_OUTPUT, STOP_RULES, PlannerOptions, PlanningProblem, validate
 from slipplan.simulation.options import METHODS, IntegratorOptions
 from slipplan.validation import InvalidValue, check, check_each, require
@@ -89,8 +90,10 @@ class ScenarioConf:
 
 @dataclass
 class ObjectiveConf:
+    """1S_en (Eq. 36), 1S_slip (Eq. 37) or none; an option per name is registered with the task's gamma1."""
+
     name: Objective = Objective.none
-    decay1: float = 0.0  # gamma1 used when planner.decay[1] is null (the paper's value for this task)
+    decay1: float = DECAY1["none"]  # gamma1 used when planner.decay[1] is null (the task's ``decay``)
 
 
 @dataclass
@@ -140,6 +143,12 @@ class SlipplanConf:
     experiment: str = ""  # preset name; empty for a run outside the presets
     output_root: str = "results/single"  # a multirun without one: results/multirun/<its overrides>
     n_output: int = N_OUTPUT
+    strict: bool = False  # exit 3 unless every run of the command converged (docs/configuration.md)
+    verbose: bool = False  # `slipplan -v`: every iteration on the console, not one line per run
+
+
+#: Keys that say how the command runs, not what a run is: not in the run's config, nor in its run_id.
+CONSOLE_KEYS = ("output_root", "strict", "verbose")
 
 
 SECTIONS = {
@@ -154,13 +163,16 @@ SECTIONS = {
 
 
 def register_configs() -> None:
-    """The schema, and an option of the ``surface`` and ``robot`` groups per entry of the model registries."""
+    """The schema, an option of the ``surface`` and ``robot`` groups per entry of the model registries,
+    and one of the ``objective`` group per secondary task, with its decay rate."""
     store = ConfigStore.instance()
     store.store(name="slipplan_schema", node=SlipplanConf)
     for name, surface in SURFACES.items():
         store.store(group="surface", name=name, node=SurfaceConf(**asdict(surface)))
     for name, robot in ROBOTS.items():
         store.store(group="robot", name=name, node=RobotConf(**asdict(robot)))
+    for name, decay1 in DECAY1.items():
+        store.store(group="objective", name=name, node=ObjectiveConf(Objective[name], decay1))
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,7 +197,8 @@ def run_config(cfg: DictConfig) -> dict:
     except OmegaConfBaseException as err:
         raise ConfigError(f"{getattr(err, 'full_key', '') or 'config'}: {err.msg}") from None
     data.pop("hydra", None)
-    data.pop("output_root", None)
+    for key in CONSOLE_KEYS:
+        data.pop(key, None)
     return data
 
 

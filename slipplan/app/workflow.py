@@ -35,6 +35,7 @@ CONFIG_CODE = (
     "model/surfaces.py",
     "model/robot.py",
     "model/params.py",
+    "planning/objectives.py",
     "planning/problem.py",
     "planning/planner.py",
     "simulation/simulate.py",

@@ -17,6 +17,9 @@ from slipplan.validation import InvalidValue, check, check_each, require
 #: What the Burckhardt curve does past its maximum (docs/model.md, "turns negative").
 FRICTION_TAILS = ("saturate", "zero", "literal")
 
+#: The diagonal of Gamma in the energy integral (Eq. 36): the model's and the energy task's default.
+ENERGY_WEIGHT = (1.0, 1.0)
+
 #: Index of each packed parameter in the array the numba kernels receive.
 (
     P_HALF_AXLE,
@@ -54,7 +57,8 @@ class SlipModel:
         The share of the total normal force on wheel 1 (right): wheel 1 carries
         2 F_Z split, wheel 2 carries 2 F_Z (1 - split); 0.5 is the symmetric robot.
     lateral_attenuation : float
-        k_s of Eq. 3; the paper gives (0.9, 0.95); 0.94 by the calibration criterion of docs/calibration.md
+        k_s of Eq. 3; the paper gives (0.9, 0.95); 0.94 by the calibration criterion of
+        docs/results.md ("Calibrating the open values against Table 3")
         (docs/model.md's 0.9 was a starting point).
     c4, c5 : float
         Extended Burckhardt factors of Eq. 5 [s/m] and [1/N^2]; 0 (off) by default.
@@ -74,12 +78,12 @@ class SlipModel:
     surface: Surface = field(default_factory=lambda: SURFACES["asphalt_dry"])
     wheel_load: float | None = None
     wheel_load_split: float = 0.5
-    lateral_attenuation: float = 0.94  # the calibration criterion's choice (docs/calibration.md)
+    lateral_attenuation: float = 0.94  # the calibration criterion's choice (docs/results.md)
     c4: float = 0.0
     c5: float = 0.0
     contact_speed_eps: float = 1e-8
     friction_tail: str = "saturate"
-    energy_weight: tuple[float, float] = (1.0, 1.0)
+    energy_weight: tuple[float, float] = ENERGY_WEIGHT
 
     def __post_init__(self) -> None:
         if self.friction_tail not in FRICTION_TAILS:

@@ -2,8 +2,11 @@
 
 A task is a small object with a name and ``value_and_jacobian``: its task map
 1K(lambda) (a scalar) and the row 1J(lambda) = d 1K / d lambda, computed from a
-simulation with sensitivities.  A new task (a slip bound, an obstacle distance)
-is a new class of this interface; the planner's loop does not change.
+simulation with sensitivities, and ``decay``, its decay rate gamma1 of Eq. 47 by
+default: the paper's value for the task (Table 3), which the planner uses when
+``PlannerOptions.decay[1]`` is None and the config's ``objective=<name>`` brings as
+``objective.decay1`` (:data:`DECAY1`).  A new task (a slip bound, an obstacle distance) is a
+new class of this interface; the planner's loop does not change.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
+from slipplan.model.params import ENERGY_WEIGHT
 from slipplan.validation import InvalidValue
 
 if TYPE_CHECKING:  # annotations only: the tasks need neither the basis' kernels nor the simulator
@@ -23,6 +27,7 @@ OBJECTIVES = ("none", "energy", "slip")
 
 class SecondaryTask(Protocol):
     name: str
+    decay: float  # gamma1 of Eq. 47 when the planner's options give none
 
     def value_and_jacobian(
         self, sim: SimulationResult, basis: FourierBasis, lam: np.ndarray
@@ -32,12 +37,18 @@ class SecondaryTask(Protocol):
 
 
 class EnergyTask:
-    """1S_en: 1/2 int u^T Gamma u dt = 1/2 lambda^T Q lambda (Eqs. 36, 38, 44)."""
+    """1S_en: 1/2 int u^T Gamma u dt = 1/2 lambda^T Q lambda (Eqs. 36, 38, 44).
+
+    ``weight`` is the diagonal of Gamma; its default is the model's (``SlipModel.energy_weight``,
+    config key ``model.energy_weight``): give a model with another Gamma its own,
+    ``EnergyTask(model.energy_weight)``, so that the task minimises the integral the run reports.
+    """
 
     name = "energy"
+    decay = 0.01  # gamma1 of Table 3 case 1(a)
 
-    def __init__(self, weight: tuple[float, float]) -> None:
-        self.weight = weight
+    def __init__(self, weight: tuple[float, float] = ENERGY_WEIGHT) -> None:
+        self.weight = tuple(weight)
 
     def value_and_jacobian(self, sim, basis, lam):
         q = basis.gram(self.weight)
@@ -53,6 +64,7 @@ class SlipTask:
     """1S_slip: int (x2)^T A^T(x1) A(x1) x2 dt, Jacobian int dH/dx J dt (Eqs. 37, 39, 44)."""
 
     name = "slip"
+    decay = 2.5  # gamma1 of Table 3 cases 2(a), 2(b)
 
     def value_and_jacobian(self, sim, basis, lam):
         if sim.slip_jacobian is None:
@@ -60,7 +72,11 @@ class SlipTask:
         return sim.integrals["slip_int"], sim.slip_jacobian
 
 
-def make_task(name: str, energy_weight: tuple[float, float]) -> SecondaryTask | None:
+#: gamma1 of each objective when the planner's options give none: the config's ``objective.decay1``.
+DECAY1 = {"none": 0.0, EnergyTask.name: EnergyTask.decay, SlipTask.name: SlipTask.decay}
+
+
+def make_task(name: str, energy_weight: tuple[float, float] = ENERGY_WEIGHT) -> SecondaryTask | None:
     """The task called ``name`` ("none", "energy" or "slip"); ``energy_weight`` is the model's Gamma."""
     if name == "none":
         return None

@@ -27,6 +27,9 @@ def plan(
 ) -> PlanResult:
     """Run ``options.method`` from ``problem.lambda0``, then re-simulate its plan on ``n_output`` samples.
 
+    With ``options.decay[1]`` None (the default) a secondary task runs with its own decay rate
+    ``problem.task.decay``; with 0 the task is ignored (a warning says so).
+
     Returns the converged iterate (with ``stop_rule="secondary"``: the last one with |0e| < tol),
     or, if the run fails, the iterate with the smallest |0e|.  The returned plan is re-simulated
     at a 100x tighter tolerance (:data:`VERIFY_FACTOR`); the stored trajectory, y(T), the error
@@ -35,6 +38,7 @@ def plan(
     y(T) and the error are the iterate's.
     """
     validate(problem, options)
+    options = options.for_task(problem.task)  # gamma1 None: the task's own (PlannerOptions.decay)
     method = METHODS[options.method]
     start = time.perf_counter()
     run = Run(problem, options, start + (math.inf if options.max_run_s is None else options.max_run_s))

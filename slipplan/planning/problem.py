@@ -6,6 +6,7 @@ runs one of them.  Every type here is plain data.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -63,9 +64,12 @@ class PlannerOptions:
         minimises the secondary objective on the target (``optimality_tol``,
         ``optimizer_max_iter``); each module's docstring says how.
     simulation : the tolerances and budgets of every simulation (``planner.rtol`` ... in the config).
+    decay : (gamma0, gamma1) of Eqs. 46/47; gamma1 None (the default, the config's null): the
+        problem's task's own, ``task.decay`` (the paper's: 0.01 energy, 2.5 slip; 0 without a
+        task), as the config's ``objective.decay1`` gives it; a gamma1 of 0 ignores the task.
     """
 
-    decay: tuple[float, float] = (0.5, 0.0)
+    decay: tuple[float, float | None] = (0.5, None)
     tol: float = 1e-4
     max_iter: int = 200
     stop_rule: str = "first"
@@ -86,7 +90,8 @@ class PlannerOptions:
             raise InvalidValue(f"planner.stop_rule: must be one of {STOP_RULES}, got {self.stop_rule!r}")
         require(len(self.decay) == 2, "planner.decay", f"needs [gamma0, gamma1], got {self.decay!r}")
         check("planner.decay[0]", self.decay[0])
-        check("planner.decay[1]", self.decay[1])
+        if self.decay[1] is not None:
+            check("planner.decay[1]", self.decay[1])
         for key in ("tol", "max_iter", "secondary_rtol", "secondary_max_iter"):
             check(f"planner.{key}", getattr(self, key))
         if self.max_run_s is not None:
@@ -94,6 +99,12 @@ class PlannerOptions:
         robust_and_optimal = ("damping0", "damping_factor", "damping_max", "trust_radius", "optimality_tol")
         for key in (*robust_and_optimal, "optimizer_max_iter"):
             check(f"planner.{key}", getattr(self, key))
+
+    def for_task(self, task: SecondaryTask | None) -> PlannerOptions:
+        """These options with gamma1 = ``task.decay`` (0 without a task) if ``decay[1]`` is None."""
+        if self.decay[1] is not None:
+            return self
+        return dataclasses.replace(self, decay=(self.decay[0], 0.0 if task is None else task.decay))
 
 
 @dataclass(frozen=True, eq=False)

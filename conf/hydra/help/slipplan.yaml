@@ -21,4 +21,10 @@ template: |-
   Frequent keys: scenario.T, scenario.target, basis.order, planner.method (ecsa | robust | optimal),
   planner.decay, planner.tol, planner.stop_rule (first | secondary), planner.integrator, output_root.
 
+  Switches (how the command runs; they change no run and no run_id):
+    -v, --verbose (verbose=true)   every iteration on the console, not one line per run
+    strict=true                    exit 3 unless every run converged (default: 0 once every run is stored)
+  A run already stored and sound under output_root is skipped: the same command resumes after Ctrl-C.
+  Exit codes: 0 every run stored, 1 an I/O error, 2 a config error, 3 strict and not converged, 130 Ctrl-C.
+
   ${hydra.help.footer}
