@@ -176,10 +176,10 @@ def track_plan(spec, lam: np.ndarray, summary, matrix, options: TrackingOptions,
                     trajectory_frame(row["run_id"], reference, loop, spec.problem.model.robot.half_axle)
                 )
         log.info(
-            "%s, %s, seed %d: %s",
+            "%s, %s, %s: %s",
             summary["experiment"],
             mismatch.label(),
-            opts.seed,
+            f"seed {opts.seed}" if opts.noisy else "no noise",  # as the rows store it: seed -1
             ", ".join(f"{r['controller']} {r['position_error']:.2e} m" for r in cell),
         )
     return rows, frames

@@ -1,11 +1,9 @@
-"""``slipplan-track``: closed-loop tracking of stored plans (one run, or a chunk of the mismatch matrix).
+"""The ``slipplan-track`` command: one closed loop of a stored plan, or a chunk of the mismatch matrix.
 
-slipplan-track plan=results/runs/<run_id> controller=tvlqr truth.mass_factor=1.1
-slipplan-track --matrix --chunk 0 --chunks 2 --out results/tracking/chunks/0 results/runs/<run_id> ...
-
-The config is conf/track.yaml (:mod:`slipplan.app.track_config`); the closed loops are driven by
-:func:`slipplan.analysis.tracking.track_plan` and stored by :mod:`slipplan.app.tracking_store`.
-A config error exits with code 2 and one line naming the dotted key.
+The config is conf/track.yaml (:mod:`slipplan.app.track_config`); the plan is found and read by
+:mod:`slipplan.app.tracking_store`, the closed loops are driven by
+:func:`slipplan.analysis.tracking.track_plan`.  Every error ends in one line on stderr: a config
+error (the dotted key, the plan) with exit code 2, a file that cannot be written with exit code 1.
 """
 
 from __future__ import annotations
@@ -23,72 +21,109 @@ from slipplan.app.config import ConfigError
 from slipplan.app.errors import composition_error, did_you_mean
 from slipplan.app.track_config import TrackSpec, compose_track, matrix_of, to_track_spec, track_keys
 
+CONFIG_ERROR_EXIT, IO_ERROR_EXIT = 2, 1
+HELP = """\
+Drive a stored plan in closed loop: a controller follows the plan on a "true" robot and surface
+that differ from the model the plan was made on, and the command prints how far from the target
+it ends. Settings are key=value pairs (see them all with --cfg).
 
-def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(
-        prog="slipplan-track", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+examples:
+  slipplan-track plan=fig3 controller=tvlqr truth.mass_factor=1.1
+  slipplan-track plan=results/runs/<run_id> controller=nmpc truth.surface=snow
+
+plan= is an experiment of conf/experiment/ (its paper run, stored under results/runs/ by
+snakemake --cores 2) or the directory of a stored run. Each closed loop is written to its own
+directory, results/tracking/single/<plan run id>-<controller>-<hash of its settings>/
+(tracking.parquet and trajectories.parquet); the last line printed names it.
+--matrix runs the mismatch matrix on the given plans (this is what snakemake --cores 2 tracking
+calls). A bad setting exits with code 2, a directory that cannot be written with code 1."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, not the usage block
+        _exit(f"{message} (see slipplan-track --help)", CONFIG_ERROR_EXIT)
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = _Parser(
+        prog="slipplan-track", description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument(
         "overrides",
         nargs="*",
-        help="key=value overrides of conf/track.yaml (one run), "
-        "or the run directories of the plans (--matrix)",
+        help="key=value settings (one closed loop), or the plans (--matrix: experiments or run directories)",
     )
-    ap.add_argument("--cfg", action="store_true", help="print the composed config and exit")
+    ap.add_argument("--cfg", action="store_true", help="print the settings with their values and exit")
     ap.add_argument("--matrix", action="store_true", help="run the mismatch matrix on the given plans")
-    ap.add_argument("--chunk", type=int, default=0)
-    ap.add_argument("--chunks", type=int, default=1)
-    ap.add_argument("--out", help="--matrix: the chunk's directory")
     ap.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="--matrix: an override of conf/track.yaml (repeatable)",
+        "--chunk", type=int, default=0, help="--matrix: which block of the (plan, cell) list to run (0, 1...)"
     )
+    ap.add_argument("--chunks", type=int, default=1, help="--matrix: in how many blocks the list is split")
+    ap.add_argument("--out", help="--matrix: the directory of this block's tables")
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="--matrix: a setting (repeatable)"
+    )
+    return ap
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = _parser()
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stdout)
     if args.matrix:
-        if args.out is None:
+        if args.out is None or not args.out.strip():
             ap.error("--matrix needs --out, the chunk's directory")
         if not 0 <= args.chunk < args.chunks:
             ap.error(f"--chunk must be in [0, --chunks), got --chunk {args.chunk} --chunks {args.chunks}")
+        if not args.overrides:
+            ap.error("--matrix needs the plans (experiments or stored run directories)")
         return _matrix(args)
+    given = [f"--{k}" for k in ("chunk", "chunks", "out", "set") if getattr(args, k) != ap.get_default(k)]
+    if given:
+        ap.error(f"{given[0]} goes with --matrix; one closed loop takes key=value settings only")
     if args.cfg:
-        print(OmegaConf.to_yaml(compose_track(args.overrides)))
+        print(OmegaConf.to_yaml(_composed_or_exit(args.overrides)))
         return None
     spec = _spec_or_exit(args.overrides)
-    if spec.plan in ("???", "None"):
-        _exit_config(ConfigError("plan: give a stored run directory, plan=results/runs/<run_id>"))
     _one(spec)
     return None
+
+
+def _plan_or_exit(value):
+    """(run directory, (run spec, lambda, summary row)) of the ``plan`` value, or exit 2."""
+    from slipplan.app.tracking_store import find_plan, load_plan
+
+    try:
+        run_dir = find_plan(value)
+        return run_dir, load_plan(run_dir)
+    except ConfigError as err:
+        _exit_config(err)
 
 
 def _one(spec: TrackSpec) -> None:
     from slipplan.analysis.tracking import track_plan
     from slipplan.app.store import provenance
-    from slipplan.app.tracking_store import load_plan, write_tracking
+    from slipplan.app.tracking_store import write_tracking
 
-    run_dir = Path(spec.plan)
-    if not (run_dir / "summary.parquet").is_file():
-        _exit_config(ConfigError(f"plan: {run_dir} is not a stored run (no summary.parquet)"))
+    run_dir, stored = _plan_or_exit(spec.resolved["plan"])
+    out = Path(spec.output_root) / spec.loop_id(stored[2]["run_id"])
+    _writable_or_exit(out, "output_root")
     names = ["open_loop", spec.controller] if spec.controller != "open_loop" else ["open_loop"]
     try:
         rows, frames = track_plan(
-            *load_plan(run_dir),
-            None,
-            spec.options,
-            spec.settings_of(names),
-            cells=[(spec.mismatch, spec.options)],
+            *stored, None, spec.options, spec.settings_of(names), cells=[(spec.mismatch, spec.options)]
         )
     except ConfigError as err:  # a value that does not fit the plan (a sample period that does not divide T)
         _exit_config(err)
     rows, frames = rows[-1:], frames[-1:]
-    out = Path(spec.output_root)
-    write_tracking(rows, frames, out, provenance(spec.resolved))
+    try:
+        write_tracking(rows, frames, out, provenance({**spec.resolved, "plan": str(run_dir)}))
+    except OSError as err:
+        _exit(f"output_root: cannot write {out}: {err.strerror or err}", IO_ERROR_EXIT)
     r = rows[0]
+    noise = f"seed {r['seed']}" if r["noisy"] else "no noise"
     print(
-        f"slipplan-track: {r['controller']} on {r['perturbation']}: {r['status']}, ends "
+        f"slipplan-track: {r['controller']} on {r['perturbation']} ({noise}): {r['status']}, ends "
         f"{r['position_error']:.3g} m and {r['heading_error']:.3g} rad from the target "
         f"(open loop: {r['open_loop_position_error']:.3g} m); "
         f"controller p95 {r['step_wall_p95_ms']:.3g} ms per sample -> {out}/tracking.parquet"
@@ -96,31 +131,44 @@ def _one(spec: TrackSpec) -> None:
 
 
 def _matrix(args) -> None:
-    from slipplan.analysis.tracking import track_plan
     from slipplan.app.store import provenance
-    from slipplan.app.tracking_store import load_plan, write_tracking
+    from slipplan.app.track_matrix import chunk_cells, track_chunk
+    from slipplan.app.tracking_store import write_tracking
 
     spec = _spec_or_exit(args.set)
     matrix = matrix_of(spec.resolved)
     plans = sorted(args.overrides, key=lambda d: Path(d).name)
-    mine = plans[args.chunk :: args.chunks]
-    rows, frames = [], []
-    for run_dir in mine:
-        r, f = track_plan(
-            *load_plan(Path(run_dir)), matrix, spec.options, spec.settings_of(matrix.controllers)
-        )
-        rows += r
-        frames += f
-    meta = provenance({**spec.resolved, "plans": mine})
-    write_tracking(rows, frames, Path(args.out), meta)
-    print(f"slipplan-track: {len(rows)} closed loops of {len(mine)} plans -> {args.out}", file=sys.stderr)
-
-
-def _spec_or_exit(overrides: list[str]) -> TrackSpec:
-    try:
-        return to_track_spec(compose_track(overrides))
+    stored = [_plan_or_exit(value) for value in plans]  # every plan is checked before any is driven
+    loaded = [plan for _, plan in stored]
+    mine = chunk_cells([p[2]["surface"] for p in loaded], matrix, spec.options, args.chunk, args.chunks)
+    if not mine:
+        _exit_config(f"--chunk {args.chunk}: the matrix has fewer (plan, cell) pairs than {args.chunks}")
+    out = Path(args.out)
+    _writable_or_exit(out, "--out")
+    try:  # chunk k of n: the k-th contiguous block of the (plan, cell) list (slipplan.app.track_matrix)
+        rows, frames = track_chunk(loaded, matrix, spec.options, spec.settings_of(matrix.controllers),
+                                   args.chunk, args.chunks)  # fmt: skip
     except ConfigError as err:
         _exit_config(err)
+    meta = provenance({**spec.resolved, "plans": [str(stored[i][0]) for i, _ in mine]})
+    try:
+        write_tracking(rows, frames, out, meta)
+    except OSError as err:
+        _exit(f"--out: cannot write {out}: {err.strerror or err}", IO_ERROR_EXIT)
+    print(f"slipplan-track: {len(rows)} closed loops of {len(mine)} plans -> {out}", file=sys.stderr)
+
+
+def _writable_or_exit(out: Path, key: str) -> None:
+    """Create ``out`` before any closed loop runs, or exit 1 naming ``key``."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        _exit(f"{key}: cannot create {out}: {err.strerror or err}", IO_ERROR_EXIT)
+
+
+def _composed_or_exit(overrides: list[str]):
+    try:
+        return compose_track(overrides)
     except (HydraException, OmegaConfBaseException, ValueError) as err:
         message = composition_error(overrides, err)
         key = message.split(":")[0]
@@ -131,6 +179,18 @@ def _spec_or_exit(overrides: list[str]) -> TrackSpec:
         _exit_config(message)
 
 
-def _exit_config(err: Exception) -> None:
-    print(f"slipplan-track: invalid config: {err}", file=sys.stderr)
-    sys.exit(2)
+def _spec_or_exit(overrides: list[str]) -> TrackSpec:
+    cfg = _composed_or_exit(overrides)
+    try:
+        return to_track_spec(cfg)
+    except ConfigError as err:
+        _exit_config(err)
+
+
+def _exit_config(err) -> None:
+    _exit(f"invalid config: {err}", CONFIG_ERROR_EXIT)
+
+
+def _exit(message: str, code: int) -> None:
+    print(f"slipplan-track: {message}", file=sys.stderr)
+    sys.exit(code)

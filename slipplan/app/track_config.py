@@ -9,6 +9,8 @@ live in one place.  :func:`to_track_spec` validates everything and names a bad v
 
 from __future__ import annotations
 
+import hashlib
+import json
 from dataclasses import asdict, dataclass, fields
 
 from hydra import compose
@@ -28,6 +30,8 @@ from slipplan.validation import require
 
 TOP_KEYS = ("plan", "output_root", "tracking", "truth", "controller", "matrix")
 MATRIX_KEYS = tuple(f.name for f in fields(Matrix))
+#: The sections that decide a closed loop's numbers (with its plan): their hash keys its directory.
+LOOP_SECTIONS = ("tracking", "truth", "controller")
 
 
 def controller_settings(name: str):
@@ -65,9 +69,17 @@ class TrackSpec:
         """Each named controller's default settings, this spec's own for its controller."""
         return {n: self.settings if n == self.controller else controller_settings(n)() for n in names}
 
+    def loop_id(self, plan_run_id: str) -> str:
+        """``<plan_run_id>-<controller>-<hash of the resolved tracking, truth and controller sections>``:
+        the name of the closed loop's directory under ``output_root``."""
+        loop = {k: self.resolved[k] for k in LOOP_SECTIONS}
+        digest = hashlib.sha256(json.dumps(loop, sort_keys=True).encode()).hexdigest()[:10]
+        return f"{plan_run_id}-{self.controller}-{digest}"
+
 
 def _section(d: dict, name: str, cls) -> object:
     data = d.get(name) or {}
+    require(isinstance(data, dict), name, f"must be a section of settings, got {data!r}")
     known = [f.name for f in fields(cls)]
     extra = [k for k in data if k not in known]
     require(
@@ -85,7 +97,8 @@ def resolved(cfg) -> dict:
     try:
         return OmegaConf.to_container(cfg, resolve=True)
     except OmegaConfBaseException as err:
-        raise ConfigError(f"{getattr(err, 'full_key', '') or 'config'}: {err.msg}") from None
+        first = next(iter(str(err.msg).splitlines()), "")  # without OmegaConf's full_key/object_type lines
+        raise ConfigError(f"{getattr(err, 'full_key', '') or 'config'}: {first}") from None
 
 
 def to_track_spec(cfg) -> TrackSpec:
@@ -93,19 +106,26 @@ def to_track_spec(cfg) -> TrackSpec:
     d = resolved(cfg)
     extra = [k for k in d if k not in TOP_KEYS]
     require(not extra, extra[0] if extra else "", f"no such setting (settings: {', '.join(TOP_KEYS)})")
+    missing = [k for k in TOP_KEYS if k not in d]
+    require(not missing, missing[0] if missing else "", "missing (removed with '~'?)")
+    require(isinstance(d["controller"], dict), "controller", "give a controller's name: controller=tvlqr")
     controller = dict(d["controller"])
-    name = controller.pop("name")
+    name = controller.pop("name", None)
     require(name in CONTROLLERS, "controller.name", f"must be one of {tuple(CONTROLLERS)}, got {name!r}")
     settings = _section({"controller": controller}, "controller", controller_settings(name))
     options = _section(d, "tracking", TrackingOptions)
     mismatch = _section(d, "truth", Mismatch)
     matrix_of(d)  # the matrix section is checked too, so that a typo there fails here
-    return TrackSpec(str(d["plan"]), name, settings, options, mismatch, str(d["output_root"]), d)
+    out = d["output_root"]
+    require(isinstance(out, str) and out.strip() != "", "output_root", f"must be a directory, got {out!r}")
+    return TrackSpec(str(d["plan"]), name, settings, options, mismatch, out, d)
 
 
 def matrix_of(d: dict) -> Matrix:
     """The ``matrix`` section as :class:`~slipplan.analysis.mismatch_matrix.Matrix`."""
-    m = dict(d.get("matrix") or {})
+    m = d.get("matrix") or {}
+    require(isinstance(m, dict), "matrix", f"must be a section of settings, got {m!r}")
+    m = dict(m)
     extra = [k for k in m if k not in MATRIX_KEYS]
     require(
         not extra,
@@ -114,6 +134,10 @@ def matrix_of(d: dict) -> Matrix:
     )
     missing = [k for k in MATRIX_KEYS if k not in m]
     require(not missing, f"matrix.{missing[0]}" if missing else "matrix", "missing")
+    for key in MATRIX_KEYS:
+        if key not in ("position_noise", "heading_noise"):
+            require(isinstance(m[key], list), f"matrix.{key}", f"must be a list, got {m[key]!r}")
+    require(bool(m["controllers"]), "matrix.controllers", "must name at least one controller")
     for c in m["controllers"]:
         require(
             c in CONTROLLERS,
