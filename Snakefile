@@ -14,6 +14,19 @@ from slipplan.app.workflow import CONF_DIR
 from slipplan.figures.runs import FIGURE_RUNS
 
 BIN = os.path.dirname(sys.executable)  # the environment snakemake runs in holds the slipplan commands
+
+
+def logged(command):
+    """A rule's shell ``command`` with all of its output in the job's log; if it fails, the log's last
+    line that starts with `slipplan` (a command's one-line error; else the log's last line) goes to
+    the console too, and the job exits with the command's code."""
+    return command + (
+        " > {log} 2>&1 || {{ s=$?; line=$(grep -h '^slipplan' {log} | tail -n 1) || true;"
+        ' echo "${{line:-$(tail -n 1 {log})}}" >&2; exit $s; }}'
+    )
+
+
+# --config is checked here, when the Snakefile is parsed (-n too): a wrong value is one line, before any job
 try:
     PLAN = dag.plan_workflow(config, FIGURE_RUNS)
 except ConfigError as err:
@@ -52,7 +65,7 @@ onsuccess:
 
 rule all:
     input:
-        dag.all_targets(PLAN),  # with the study's figure once the study exists: `snakemake --cores 2 study`
+        dag.all_targets(PLAN),  # with the study, calibration and tracking figures once their tables exist
 
 
 for job in PLAN.run_jobs:
@@ -72,8 +85,10 @@ for job in PLAN.run_jobs:
             indices=job.indices,
             expect=job.run_ids,
         shell:
-            "{params.bin}/slipplan-batch --sweep {params.sweep} --indices {params.indices} --expect {params.expect} "
-            "--output-root results/runs > {log} 2>&1"
+            logged(
+                "{params.bin}/slipplan-batch --sweep {params.sweep} --indices {params.indices} "
+                "--expect {params.expect} --output-root results/runs"
+            )
 
 
 rule summary:
@@ -88,7 +103,7 @@ rule summary:
     params:
         bin=BIN,
     shell:
-        "{params.bin}/slipplan-aggregate summary --out {output} {input} > {log} 2>&1"
+        logged("{params.bin}/slipplan-aggregate summary --out {output} {input}")
 
 
 rule table3:
@@ -106,8 +121,10 @@ rule table3:
     params:
         bin=BIN,
     shell:
-        "{params.bin}/slipplan-aggregate table3 --summary {input.summary} --alternatives {input.alternatives} "
-        "--out-prefix results/table3 > {log} 2>&1"
+        logged(
+            "{params.bin}/slipplan-aggregate table3 --summary {input.summary} --alternatives {input.alternatives} "
+            "--out-prefix results/table3"
+        )
 
 
 rule robustness:
@@ -123,7 +140,7 @@ rule robustness:
         bin=BIN,
         runs=" ".join(PLAN.plan_dirs),
     shell:
-        "{params.bin}/slipplan-aggregate robustness --out {output} {params.runs} > {log} 2>&1"
+        logged("{params.bin}/slipplan-aggregate robustness --out {output} {params.runs}")
 
 
 rule paper_figures:  # Figs. 3-10 in one process, from the runs only (and the figure code), beside the slow runs
@@ -140,7 +157,7 @@ rule paper_figures:  # Figs. 3-10 in one process, from the runs only (and the fi
         bin=BIN,
         figures=dag.figure_command(PLAN.run_figures),
     shell:
-        "{params.bin}/slipplan-figure {params.figures} > {log} 2>&1"
+        logged("{params.bin}/slipplan-figure {params.figures}")
 
 
 rule table_figures:  # Table 3's and the robustness figure in one process, from their tables
@@ -157,7 +174,7 @@ rule table_figures:  # Table 3's and the robustness figure in one process, from 
         bin=BIN,
         figures=dag.figure_command(PLAN.table_figures),
     shell:
-        "{params.bin}/slipplan-figure {params.figures} > {log} 2>&1"
+        logged("{params.bin}/slipplan-figure {params.figures}")
 
 
 rule calibration:
@@ -180,7 +197,7 @@ rule calibration_table:
     params:
         bin=BIN,
     shell:
-        "{params.bin}/slipplan-aggregate calibration --out-prefix results/calibration {input} > {log} 2>&1"
+        logged("{params.bin}/slipplan-aggregate calibration --out-prefix results/calibration {input}")
 
 
 rule calibration_figures:
@@ -199,7 +216,7 @@ rule calibration_figures:
         figures=dag.figure_command([CALIBRATION_FIGURE, ACCRUAL_FIGURE]),
     threads: 2  # the figures drawn two at a time, after one import
     shell:
-        "{params.bin}/slipplan-figure --jobs {threads} {params.figures} > {log} 2>&1"
+        logged("{params.bin}/slipplan-figure --jobs {threads} {params.figures}")
 
 
 rule study:
@@ -219,8 +236,10 @@ rule sweep_chunk:  # a chunk of a sweep stored by chunk (the study, the calibrat
         bin=BIN,
         chunks=lambda wildcards: PLAN.chunks_of[wildcards.sweep],
     shell:
-        "{params.bin}/slipplan-batch --sweep {wildcards.sweep} --chunk {wildcards.chunk} --chunks {params.chunks} "
-        "--chunk-out results/{wildcards.sweep}/chunks/{wildcards.chunk} > {log} 2>&1"
+        logged(
+            "{params.bin}/slipplan-batch --sweep {wildcards.sweep} --chunk {wildcards.chunk} --chunks {params.chunks} "
+            "--chunk-out results/{wildcards.sweep}/chunks/{wildcards.chunk}"
+        )
 
 
 rule study_summary:
@@ -235,7 +254,7 @@ rule study_summary:
     params:
         bin=BIN,
     shell:
-        "{params.bin}/slipplan-aggregate summary --out {output} {input} > {log} 2>&1"
+        logged("{params.bin}/slipplan-aggregate summary --out {output} {input}")
 
 
 rule study_figure:
@@ -252,12 +271,15 @@ rule study_figure:
         bin=BIN,
         figures=dag.figure_command([STUDY_FIGURE]),
     shell:
-        "{params.bin}/slipplan-figure {params.figures} > {log} 2>&1"
+        logged("{params.bin}/slipplan-figure {params.figures}")
 
 
 # --- closed-loop tracking: every paper plan x the mismatch matrix of conf/track.yaml ------------
 # overrides of conf/track.yaml for the matrix: --config tracking_set="matrix.seeds=[1] tracking.sample_period=0.02"
-# tracking_case=<experiment>/<perturbation> picks the case of tracking_paths.png (fig3/snow by default)
+# tracking_case=<experiment>/<perturbation>[,...] picks the cases of tracking_paths.png
+# (fig3/mass x1.1,fig3/snow by default: feedback correcting a mismatch, and a surface where every controller misses)
+# tracking_chunks=N (36 by default): chunk k is the k-th of N contiguous blocks of the (plan, cell) list, so that
+# an interrupt loses only the running chunks (slipplan/app/track_matrix.py)
 
 
 rule tracking:
@@ -282,8 +304,10 @@ rule tracking_chunk:
         plans=" ".join(PLAN.plan_dirs),
         overrides=PLAN.tracking_set,
     shell:
-        "{params.bin}/slipplan-track --matrix --chunk {wildcards.chunk} --chunks {params.chunks} {params.overrides} "
-        "--out results/tracking/chunks/{wildcards.chunk} {params.plans} > {log} 2>&1"
+        logged(
+            "{params.bin}/slipplan-track --matrix --chunk {wildcards.chunk} --chunks {params.chunks} {params.overrides} "
+            "--out results/tracking/chunks/{wildcards.chunk} {params.plans}"
+        )
 
 
 rule tracking_table:
@@ -300,8 +324,10 @@ rule tracking_table:
     params:
         bin=BIN,
     shell:
-        "({params.bin}/slipplan-aggregate summary --out {output.trajectories} {input.trajectories} && "
-        "{params.bin}/slipplan-aggregate summary --out {output.table} {input.tables}) > {log} 2>&1"
+        logged(
+            "({params.bin}/slipplan-aggregate summary --out {output.trajectories} {input.trajectories} && "
+            "{params.bin}/slipplan-aggregate summary --out {output.table} {input.tables})"
+        )
 
 
 rule tracking_figures:
@@ -319,7 +345,7 @@ rule tracking_figures:
         figures=dag.figure_command(TRACKING_FIGURES),
     threads: 2  # the figures drawn two at a time, after one import
     shell:
-        "{params.bin}/slipplan-figure --jobs {threads} {params.figures} > {log} 2>&1"
+        logged("{params.bin}/slipplan-figure --jobs {threads} {params.figures}")
 
 
 # --- resuming: last, once every rule is declared: a stale lock removed, a damaged file deleted ---------

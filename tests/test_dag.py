@@ -194,3 +194,54 @@ def test_the_paper_figures_read_only_runs_so_they_need_no_table(paper, ci):
     for plan in (paper, ci):
         assert all(path.startswith(dag.RUNS) for f in plan.run_figures for path in f.inputs)
         assert [f.name for f in plan.table_figures] == ["table3", "robustness"]
+
+
+def test_rule_all_has_each_optional_products_figures_once_its_table_exists(paper):
+    """So that `snakemake --report` has the study's, the calibration's and the tracking figures once
+    they are made (the report has the report() outputs of rule all's DAG only)."""
+    optional = {
+        "results/study/summary.parquet": ["study_integrals"],
+        "results/calibration.parquet": ["calibration", "slip_accrual"],
+        "results/tracking.parquet": ["tracking", "tracking_detail", "tracking_paths"],
+    }
+    paper_only = dag.all_targets(paper, exists=lambda p: False)
+    for table, names in optional.items():
+        targets = dag.all_targets(paper, exists=lambda p, table=table: p == Path(table))
+        assert [t for t in targets if t not in paper_only] == [f"paper_figures/{n}.png" for n in names]
+    everything = dag.all_targets(paper, exists=lambda p: True)
+    assert all(f"paper_figures/{n}.png" in everything for names in optional.values() for n in names)
+
+
+@pytest.mark.parametrize(
+    "config, message",
+    [
+        ({"tracking_set": "matrix.seed=[1]"}, "matrix.seed: no such setting; did you mean 'seeds'?"),
+        ({"tracking_set": "tracking.sample_period=-1"}, "tracking.sample_period: must be"),
+        ({"paper_jobs": 0}, "paper_jobs=0: must be a positive integer"),
+        ({"study_chunks": "two"}, "study_chunks=two: must be a positive integer"),
+        ({"calibration_chunks": 2.5}, "calibration_chunks=2.5: must be a positive integer"),
+        ({"tracking_chunks": True}, "tracking_chunks=True: must be a positive integer"),
+        ({"tracking_case": "fig3"}, "tracking_case: give <experiment>/<perturbation>"),
+        (
+            {"tracking_case": "fig3/snoww"},
+            "tracking_case: 'snoww' is not a mismatch of the matrix on fig3; did you",
+        ),
+        (
+            {"tracking_chunk": 4},
+            "tracking_chunk: no such setting of the workflow; did you mean 'tracking_chunks'?",
+        ),
+    ],
+)
+def test_a_wrong_config_value_is_one_config_error_naming_its_key(config, message):
+    with pytest.raises(ConfigError) as err:
+        dag.plan_workflow(config, FIGURE_RUNS)
+    assert str(err.value).startswith(message) and "\n" not in str(err.value)
+
+
+def test_the_tracking_matrix_is_in_the_chunks_asked_for_and_at_most_one_per_cell(paper):
+    assert paper.tracking_chunks == 36  # of 12 x 16 x 3 cells
+    small = "matrix.surfaces=[snow] matrix.mass_factor=[] matrix.lateral_attenuation=[] matrix.c1_factor=[]"
+    small += " matrix.contact_speed_eps=[] matrix.seeds=[1]"
+    ci = dag.plan_workflow({"sweep": "ci", "tracking_set": small, "tracking_chunks": 1000}, FIGURE_RUNS)
+    assert ci.tracking_chunks == 2 * 2 * 2  # 2 plans x (nominal, snow) x (no noise, seed 1)
+    assert shlex.split(ci.tracking_set)[:2] == ["--set", "matrix.surfaces=[snow]"]

@@ -114,3 +114,18 @@ def test_the_tracking_workflow_drives_every_plan_and_draws_its_figures(small_wor
         assert (work / f"paper_figures/{figure}.png").stat().st_size > 10_000
     again = snakemake("-n", *config, "--", "tracking", cwd=work, snakefile=work / "Snakefile")
     assert "Nothing to be done" in again.stdout + again.stderr
+
+
+def test_a_config_error_inside_a_job_reaches_the_console_as_its_one_line(small_workflow):
+    """A value only a job can check (a sample period that does not divide the plans' T): the job's
+    one-line error, which its shell sends to its log, is on the console too. Last: it redoes chunk 0."""
+    work, _ = small_workflow
+    config = ("--config", "sweep=ci", SMALL_MATRIX + " tracking.sample_period=0.03", "tracking_chunks=1")
+    target = "results/tracking/chunks/0/tracking.parquet"
+    res = snakemake(*config, "--", target, cwd=work, snakefile=work / "Snakefile")
+    assert res.returncode != 0
+    errors = [line for line in res.stderr.splitlines() if line.startswith("slipplan")]
+    (error,) = errors  # the ci plans' T is 2 s
+    assert error.startswith(
+        "slipplan-track: invalid config: tracking.sample_period: must divide the plan's T"
+    )

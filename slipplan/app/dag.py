@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from slipplan.app.store import RUN_FILES
-from slipplan.app.workflow import balanced_chunks, check_sweep, override_value, sweep_index
+from slipplan.app.workflow import balanced_chunks, override_value, sweep_index
 
 RUNS = "results/runs"
 SHOWN = ("trajectory.parquet", "summary.parquet")  # what a figure reads of a stored run
@@ -116,15 +116,9 @@ class Plan:
     @property
     def aggregates(self) -> list[str]:
         """The tables made from the runs and chunks (each vouches for the files made with it)."""
-        return [
-            "results/summary.parquet",
-            "results/table3.parquet",
-            "results/robustness.parquet",
-            "results/calibration.parquet",
-            f"results/{self.study}/summary.parquet",
-            "results/tracking.parquet",
-            "results/tracking/trajectories.parquet",
-        ]
+        return ["results/summary.parquet", "results/table3.parquet", "results/robustness.parquet",
+                "results/calibration.parquet", f"results/{self.study}/summary.parquet",
+                "results/tracking.parquet", "results/tracking/trajectories.parquet"]  # fmt: skip
 
 
 def experiments(runs: list[dict]) -> dict[str, str]:
@@ -153,30 +147,38 @@ def run_jobs(sweep: str, paper: list[dict], stop_rule_runs, optimum, paper_jobs:
 
 
 def plan_workflow(config: dict, figure_runs: dict) -> Plan:
-    """The jobs for Snakemake's ``config``; :class:`~slipplan.app.config.ConfigError` for an unknown sweep."""
-    sweep, study = config.get("sweep", "paper"), config.get("study_sweep", "study")
-    for name in (sweep, study):
-        check_sweep(name)
-    paper = sweep_index(sweep)
+    """The jobs for Snakemake's ``config``; :class:`~slipplan.app.config.ConfigError` (one line) for a
+    wrong value of any key (:mod:`slipplan.app.workflow_config`), ``tracking_set`` and ``tracking_case``
+    checked against conf/track.yaml (:func:`~slipplan.app.track_matrix.matrix_chunks`)."""
+    from slipplan.app.track_matrix import matrix_chunks, track_spec
+    from slipplan.app.workflow_config import checked_config
+
+    c = checked_config(config)
+    tracking = track_spec(list(c.tracking_set))  # before the sweep's index, which may need composing
+    paper = sweep_index(c.sweep)
     stop_rule_runs, optimum = extra_runs("stop_rules", paper), extra_runs("optimum", paper)
-    jobs = run_jobs(sweep, paper, stop_rule_runs, optimum, int(config.get("paper_jobs", 2)))
+    surfaces = {override_value(r["overrides"], "experiment"): r["config"]["surface"]["name"] for r in paper}
+    default = (
+        c.tracking_case if all(k.split("/")[0] in surfaces for k in c.tracking_case.split(",")) else None
+    )
+    case = config.get("tracking_case", default)  # the default is checked only where the sweep has its plan
     return Plan(
-        sweep=sweep,
-        study=study,
+        sweep=c.sweep,
+        study=c.study_sweep,
         paper=paper,
         stop_rule_runs=stop_rule_runs,
         optimum=optimum,
-        run_jobs=jobs,
+        run_jobs=run_jobs(c.sweep, paper, stop_rule_runs, optimum, c.paper_jobs),
         run_figures=paper_figures(experiments(paper), experiments(optimum), figure_runs),
         table_figures=[
             table_figure("table3", "results/table3.parquet", "report/table3_figure.rst", "Table 3"),
             table_figure("robustness", "results/robustness.parquet", "report/robustness.rst", "Robustness"),
         ],
-        study_chunks=int(config.get("study_chunks", 2)),
-        calibration_chunks=int(config.get("calibration_chunks", 8)),
-        tracking_chunks=int(config.get("tracking_chunks", 2)),
-        tracking_set=" ".join(f"--set {o}" for o in str(config.get("tracking_set", "")).split()),
-        tracking_case=config.get("tracking_case", "fig3/snow"),
+        study_chunks=c.study_chunks,
+        calibration_chunks=c.calibration_chunks,
+        tracking_chunks=matrix_chunks(tracking, surfaces, case, c.tracking_chunks),
+        tracking_set=" ".join(f"--set {shlex.quote(o)}" for o in c.tracking_set),
+        tracking_case=c.tracking_case,
     )
 
 
@@ -228,28 +230,31 @@ def study_figure(plan: Plan) -> Figure:
 def tracking_figures(plan: Plan) -> list[Figure]:
     table, trajectories = "results/tracking.parquet", "results/tracking/trajectories.parquet"
     options = ("--table", table, "--trajectories", trajectories, "--case", plan.tracking_case)
-    return [
-        table_figure("tracking", table, "report/tracking.rst", "Tracking"),
-        Figure(
-            "tracking_paths",
-            "tracking_paths",
-            options,
-            (table, trajectories),
-            "report/tracking_paths.rst",
-            "Tracking",
-        ),  # fmt: skip
-    ]
+    paths = Figure("tracking_paths", "tracking_paths", options, (table, trajectories),
+                   "report/tracking_paths.rst", "Tracking")  # fmt: skip
+    tables = [table_figure(n, table, f"report/{n}.rst", "Tracking") for n in ("tracking", "tracking_detail")]
+    return [*tables, paths]
+
+
+def optional_figures(plan: Plan) -> dict[str, list[Figure]]:
+    """The figures of each optional product, by the table that it makes: the study, the calibration
+    (`snakemake --cores 2 calibration`) and the tracking matrix."""
+    return {
+        f"results/{plan.study}/summary.parquet": [study_figure(plan)],
+        "results/calibration.parquet": [calibration_figure(), accrual_figure(plan)],
+        "results/tracking.parquet": tracking_figures(plan),
+    }
 
 
 def all_targets(plan: Plan, exists=Path.exists) -> list[str]:
-    """``rule all``: the paper's tables and figures, and the study's figure once the study exists."""
-    study = study_figure(plan)
+    """``rule all``: the paper's tables and figures, and each optional product's figures once its
+    table exists, so that ``snakemake --report`` has every figure there is."""
     return [
         "results/summary.parquet",
         *(f"results/table3.{ext}" for ext in ("parquet", "csv", "md")),
         "results/robustness.parquet",
         *(path for f in plan.figures for path in (f.png, f.pdf)),
-        *([study.png] if exists(Path(study.inputs[0])) else []),
+        *(f.png for table, figures in optional_figures(plan).items() if exists(Path(table)) for f in figures),
     ]
 
 

@@ -1,0 +1,97 @@
+"""The mismatch matrix of ``snakemake --cores 2 tracking`` in chunks, and its config checked up front.
+
+The matrix's work is one list of (plan, cell) pairs: the plans in the order of their directory
+names, each plan's cells in the order :func:`slipplan.analysis.tracking.track_plan` drives them (each
+mismatch, noise-free then once per seed).  Chunk ``k`` of ``n`` is the ``k``-th of ``n`` contiguous,
+nearly equal blocks of that list, so that it builds the sampled reference (the costly setup) of one
+plan, or of two where its block straddles them; a row's values do not depend on the chunk that
+makes it.  :func:`matrix_chunks` checks ``tracking_set`` and ``tracking_case`` when the Snakefile is
+parsed (with :func:`track_spec`, ``tracking_set``), so that a bad value is one line before any job runs.
+"""
+
+from __future__ import annotations
+
+from hydra.errors import HydraException
+from omegaconf.errors import OmegaConfBaseException
+
+from slipplan.analysis.mismatch_matrix import Matrix, mismatches, noise_options
+from slipplan.app.config import ConfigError
+from slipplan.app.errors import composition_error, did_you_mean
+from slipplan.app.track_config import TrackSpec, compose_track, matrix_of, to_track_spec, track_keys
+from slipplan.tracking.options import TrackingOptions
+from slipplan.validation import require
+
+
+def track_spec(overrides: list[str]) -> tuple[TrackSpec, Matrix]:
+    """conf/track.yaml with ``overrides``, validated, and its matrix; :class:`ConfigError` in one line
+    naming the dotted key (the wording of ``slipplan-track``)."""
+    try:
+        cfg = compose_track(overrides)
+    except (HydraException, OmegaConfBaseException, ValueError) as err:
+        message = composition_error(overrides, err)
+        key = message.split(":")[0]
+        if message.endswith(": no such setting") and "." in key:
+            section, _, name = key.rpartition(".")
+            known = track_keys(section, overrides)
+            message += f"{did_you_mean(name, known)} (settings: {', '.join(known)})"
+        raise ConfigError(message) from None
+    spec = to_track_spec(cfg)
+    return spec, matrix_of(spec.resolved)
+
+
+def plan_cells(matrix: Matrix, options: TrackingOptions, surface: str) -> list:
+    """The cells of the matrix on a plan made on ``surface``: (mismatch, options), in their order."""
+    return [(m, o) for m in mismatches(matrix, surface) for o in noise_options(matrix, options)]
+
+
+def chunk_cells(surfaces: list[str], matrix: Matrix, options: TrackingOptions, chunk: int, chunks: int):
+    """[(plan index, its cells)] of chunk ``chunk`` of ``chunks``: a contiguous block of the (plan,
+    cell) list of the plans made on ``surfaces`` (empty if the list has fewer pairs than chunks)."""
+    work = [(i, cell) for i, s in enumerate(surfaces) for cell in plan_cells(matrix, options, s)]
+    mine = work[chunk * len(work) // chunks : (chunk + 1) * len(work) // chunks]
+    by_plan: dict[int, list] = {}
+    for i, cell in mine:
+        by_plan.setdefault(i, []).append(cell)
+    return list(by_plan.items())
+
+
+def track_chunk(plans: list, matrix: Matrix, options: TrackingOptions, settings: dict, chunk, chunks):
+    """The rows and trajectories of chunk ``chunk`` of ``chunks`` of the matrix on ``plans`` (each a
+    stored (spec, lambda, summary row), in the matrix's plan order)."""
+    from slipplan.analysis.tracking import track_plan
+
+    rows, frames = [], []
+    for i, cells in chunk_cells([p[2]["surface"] for p in plans], matrix, options, chunk, chunks):
+        r, f = track_plan(*plans[i], matrix, options, settings, cells=cells)
+        rows += r
+        frames += f
+    return rows, frames
+
+
+def matrix_chunks(tracking, surfaces: dict[str, str], case: str | None, chunks: int) -> int:
+    """The number of chunks of the matrix ``tracking`` (:func:`track_spec`'s) on the plans ``surfaces``
+    (experiment -> its plan's surface): ``chunks``, or one per (plan, cell) pair if there are fewer.
+    :class:`ConfigError` (one line) for a ``tracking_case`` (``case``: comma-separated cases; None: not
+    checked) that is not ``<experiment>/<perturbation>`` of the matrix on a plan of the sweep."""
+    spec, matrix = tracking
+    for one in case.split(",") if case is not None else []:
+        check_case(one, surfaces, matrix)
+    return min(chunks, sum(len(plan_cells(matrix, spec.options, s)) for s in surfaces.values()))
+
+
+def check_case(case: str, surfaces: dict[str, str], matrix: Matrix) -> None:
+    """:class:`ConfigError` unless ``case`` is ``<experiment>/<perturbation>`` of the matrix on a plan."""
+    experiment, _, perturbation = case.partition("/")
+    require(
+        experiment in surfaces and "/" in case,
+        "tracking_case",
+        f"give <experiment>/<perturbation> of a plan of the sweep ({', '.join(surfaces)}), got {case!r}"
+        f"{did_you_mean(experiment, surfaces)}",
+    )
+    labels = [m.label() for m in mismatches(matrix, surfaces[experiment])]
+    require(
+        perturbation in labels,
+        "tracking_case",
+        f"{perturbation!r} is not a mismatch of the matrix on {experiment}"
+        f"{did_you_mean(perturbation, labels)} (mismatches: {', '.join(labels)})",
+    )
