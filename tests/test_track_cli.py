@@ -196,3 +196,24 @@ def test_an_odd_command_line_ends_in_one_line_and_exit_2_for_config_or_1_for_io(
     assert err.startswith("slipplan-track: ") and err.count("\n") == 1 and "Traceback" not in err
     if code == 1:
         assert err.startswith(("slipplan-track: output_root: ", "slipplan-track: --out: "))
+
+
+@pytest.mark.e2e
+def test_slipplan_track_gives_the_same_bits_at_one_and_two_blas_threads(store, tmp_path):
+    """The corrected hold's first interval falls back to Radau, whose LU runs on one BLAS thread."""
+    import os
+    import subprocess
+    import sys
+
+    rows = []
+    for threads in ("1", "2"):
+        out = tmp_path / threads
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": threads}
+        cmd = [str(Path(sys.executable).parent / "slipplan-track"), "plan=fig3", "controller=tvlqr",
+               "truth.mass_factor=1.1", f"output_root={out}"]  # fmt: skip
+        res = subprocess.run(cmd, cwd=store, env=env, capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+        (table,) = out.glob("*/tracking.parquet")
+        rows.append(pd.read_parquet(table).drop(columns=[c for c in pd.read_parquet(table) if "wall" in c]))
+    pd.testing.assert_frame_equal(rows[0], rows[1], check_exact=True)
+    assert rows[0]["reference_error"].iloc[0] > 0
