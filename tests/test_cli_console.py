@@ -20,8 +20,8 @@ QUICK = ("planner.max_iter=2", "n_output=11")
 INFEASIBLE = ("experiment=fig3", "surface=ice", "scenario.target=[50,0,0]", "n_output=21")
 
 
-def slipplan(*args, stdout=subprocess.PIPE):
-    return subprocess.run([str(BIN / "slipplan"), *args], stdout=stdout, stderr=subprocess.PIPE, text=True)
+def slipplan(*args, stdout=subprocess.PIPE, stderr=subprocess.PIPE):
+    return subprocess.run([str(BIN / "slipplan"), *args], stdout=stdout, stderr=stderr, text=True)
 
 
 def lines(text: str) -> list[str]:
@@ -202,15 +202,17 @@ def test_a_finished_multirun_run_again_plans_nothing(tmp_path):
 
 
 @pytest.mark.e2e
-def test_a_single_run_prints_at_most_three_lines_and_a_log_file_gets_every_iteration(tmp_path):
+def test_a_single_run_prints_at_most_three_lines_to_a_pipe_or_a_file_every_iteration_with_verbose(
+    tmp_path,
+):
     res = slipplan("experiment=fig3", *QUICK, f"output_root={tmp_path / 'a'}")
     assert res.returncode == 0 and len(lines(res.stdout + res.stderr)) <= 3, res.stdout + res.stderr
     assert "k=" not in res.stdout
     verbose = slipplan("-v", "experiment=fig3", *QUICK, f"output_root={tmp_path / 'b'}")
     assert sum(line.startswith("k=") for line in lines(verbose.stdout)) == 3
-    with open(tmp_path / "run.log", "w") as log_file:
-        slipplan("experiment=fig3", *QUICK, f"output_root={tmp_path / 'c'}", stdout=log_file)
-    assert sum(line.startswith("k=") for line in lines((tmp_path / "run.log").read_text())) == 3
+    with open(tmp_path / "run.log", "w") as log_file:  # slipplan ... > run.log 2>&1
+        slipplan("experiment=fig3", *QUICK, f"output_root={tmp_path / 'c'}", stdout=log_file, stderr=log_file)
+    assert len(lines((tmp_path / "run.log").read_text())) <= 3
 
 
 @pytest.mark.e2e

@@ -13,8 +13,6 @@
 from __future__ import annotations
 
 import logging
-import os
-import stat
 import sys
 from collections import Counter
 from dataclasses import dataclass, field
@@ -132,13 +130,7 @@ def set_console(verbose: bool) -> None:
 
 
 def _is_console(handler: logging.Handler) -> bool:
-    """A stream handler on stdout or stderr that is not a file (a terminal or a pipe)."""
+    """A stream handler on stdout or stderr, whatever they are (a terminal, a pipe or a file)."""
     if type(handler) is not logging.StreamHandler:  # FileHandler, pytest's capture: not the console
         return False
-    stream = handler.stream
-    if stream not in (sys.stdout, sys.stderr, sys.__stdout__, sys.__stderr__):
-        return False
-    try:
-        return not stat.S_ISREG(os.fstat(stream.fileno()).st_mode)
-    except (OSError, ValueError, AttributeError):  # no file descriptor (a captured stream): the console
-        return True
+    return handler.stream in (sys.stdout, sys.stderr, sys.__stdout__, sys.__stderr__)
