@@ -223,3 +223,31 @@ def test_an_infeasible_run_exits_0_by_default_and_3_with_strict(tmp_path):
     strict = slipplan(*INFEASIBLE, "strict=true", f"output_root={tmp_path}")
     assert strict.returncode == console.STRICT_EXIT
     assert lines(strict.stderr) == ["slipplan: strict: 1 of 1 runs did not converge (infeasible: 1)"]
+
+
+def test_ctrl_c_that_hydra_reports_as_an_error_of_its_own_still_ends_as_interrupted(monkeypatch, capsys):
+    """A SIGINT that lands in Hydra's compose of the next job can come out as an OmegaConf error and
+    Hydra's exit 1; the recorded interrupt makes it exit 130 with the one line all the same."""
+
+    def hydra_app():
+        os.kill(os.getpid(), signal.SIGINT)  # the handler main() installed records it and raises
+
+    def hydra_reports_it(*args):
+        try:
+            hydra_app()
+        except KeyboardInterrupt:
+            print("'NoneType' object has no attribute '_invalidate_flags_cache'", file=sys.stderr)
+            raise SystemExit(1) from None
+
+    monkeypatch.setattr(cli, "_preflight", lambda argv: None)
+    monkeypatch.setattr(cli, "app", hydra_reports_it)
+    monkeypatch.setattr(console, "SESSION", console.Session())
+    monkeypatch.setattr(sys, "argv", ["slipplan", "experiment=fig3"])
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        with pytest.raises(SystemExit) as stop:
+            cli.main()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert stop.value.code == console.INTERRUPTED_EXIT == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("slipplan: interrupted;")

@@ -131,6 +131,7 @@ def _preflight(argv: list[str]) -> None:
 def main() -> None:
     """``slipplan``: exit 0 when every run is stored (whatever its status), 1 on an I/O error, 2 on a
     config error, 3 with ``strict=true`` when a run did not converge, 130 after Ctrl-C."""
+    console.record_interrupts()
     try:
         register_configs()
         sys.argv[1:] = with_multirun_root(with_own_flags(sys.argv[1:]))
@@ -138,6 +139,10 @@ def main() -> None:
         app()
     except KeyboardInterrupt:
         console.interrupted_exit()
+    except SystemExit:
+        if console.SESSION.interrupted:  # Ctrl-C, which Hydra reported as an error of its own
+            console.interrupted_exit()
+        raise
     console.strict_exit()
 
 

@@ -43,6 +43,9 @@ class Session:
     """The runs this process has stored or skipped, and the switches of its command."""
 
     outcomes: list[Outcome] = field(default_factory=list)
+    interrupted: bool = (
+        False  # Ctrl-C came, even if a library turned its KeyboardInterrupt into another error
+    )
     strict: bool = False
     multirun: bool = False
 
@@ -96,6 +99,18 @@ def strict_exit() -> None:
         print(f"slipplan: strict: {sum(failed.values())} of {total} runs did not converge ({what})",
               file=sys.stderr)  # fmt: skip
         sys.exit(STRICT_EXIT)
+
+
+def record_interrupts() -> None:
+    """Remember Ctrl-C before raising it: Hydra can turn a KeyboardInterrupt that lands in its compose
+    into an error of its own and exit 1, and the command must still end as interrupted."""
+    import signal
+
+    def interrupted(signum, frame):
+        SESSION.interrupted = True
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, interrupted)
 
 
 def interrupted_exit() -> None:
