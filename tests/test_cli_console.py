@@ -251,3 +251,15 @@ def test_ctrl_c_that_hydra_reports_as_an_error_of_its_own_still_ends_as_interrup
         signal.signal(signal.SIGINT, previous)
     assert stop.value.code == console.INTERRUPTED_EXIT == 130
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("slipplan: interrupted;")
+
+
+def test_after_ctrl_c_no_job_starts_and_no_cut_short_run_is_stored(tmp_path, monkeypatch):
+    """Compiled code can turn a KeyboardInterrupt into an error of the job; the recorded interrupt stops
+    the multirun at its next job and keeps the run it cut short from being stored."""
+    spec = paper_spec("table3_2b", "planner.max_iter=1", "n_output=11")
+    monkeypatch.setattr(console, "SESSION", console.Session(interrupted=True))
+    with pytest.raises(KeyboardInterrupt):
+        cli.execute(spec, tmp_path)
+    assert not any(tmp_path.iterdir())
+    with pytest.raises(KeyboardInterrupt):
+        cli.app.__wrapped__(None)  # the job's body, as Hydra's launcher calls it for the next job

@@ -42,6 +42,7 @@ def execute(spec: RunSpec, root: Path) -> Path:
     log.info("run %s: %s on %s, objective %s", spec.run_id, spec.scenario, spec.surface, spec.objective,
              extra=console.DETAIL)  # fmt: skip
     result = plan(spec.problem, spec.options, n_output=spec.n_output)
+    console.stop_if_interrupted()
     try:
         out = write_run(spec, result, root)
     except OSError as err:  # a full disk: the summary, written last, is not there, so the run is incomplete
@@ -98,6 +99,7 @@ def app(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
+    console.stop_if_interrupted()
     console.set_console(bool(cfg.verbose))  # after Hydra configured this job's logging
     console.SESSION.strict = bool(cfg.strict)
     console.SESSION.multirun = HydraConfig.get().mode == RunMode.MULTIRUN

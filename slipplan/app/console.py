@@ -113,6 +113,14 @@ def record_interrupts() -> None:
     signal.signal(signal.SIGINT, interrupted)
 
 
+def stop_if_interrupted() -> None:
+    """Raise KeyboardInterrupt once Ctrl-C has come. Called before a job starts and before a run is
+    stored: an interrupt that compiled code or Hydra turned into a job's error must neither let a
+    multirun go on with its next job nor store a run whose planning it cut short."""
+    if SESSION.interrupted:
+        raise KeyboardInterrupt
+
+
 def interrupted_exit() -> None:
     """After Ctrl-C: one line and exit 130 (a second Ctrl-C while it prints is ignored)."""
     import signal
