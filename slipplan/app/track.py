@@ -13,13 +13,10 @@ import logging
 import sys
 from pathlib import Path
 
-from hydra.errors import HydraException
 from omegaconf import OmegaConf
-from omegaconf.errors import OmegaConfBaseException
 
 from slipplan.app.config import ConfigError
-from slipplan.app.errors import composition_error, did_you_mean
-from slipplan.app.track_config import TrackSpec, compose_track, matrix_of, to_track_spec, track_keys
+from slipplan.app.track_config import TrackSpec, composed_track, matrix_of, to_track_spec
 
 CONFIG_ERROR_EXIT, IO_ERROR_EXIT = 2, 1
 HELP = """\
@@ -168,15 +165,9 @@ def _writable_or_exit(out: Path, key: str) -> None:
 
 def _composed_or_exit(overrides: list[str]):
     try:
-        return compose_track(overrides)
-    except (HydraException, OmegaConfBaseException, ValueError) as err:
-        message = composition_error(overrides, err)
-        key = message.split(":")[0]
-        if message.endswith(": no such setting") and "." in key:
-            section, _, name = key.rpartition(".")
-            known = track_keys(section, overrides)
-            message += f"{did_you_mean(name, known)} (settings: {', '.join(known)})"
-        _exit_config(message)
+        return composed_track(overrides)
+    except ConfigError as err:
+        _exit_config(err)
 
 
 def _spec_or_exit(overrides: list[str]) -> TrackSpec:

@@ -168,6 +168,25 @@ def compose_track(overrides: list[str]):
     return compose(config_name="track", overrides=list(overrides))
 
 
+def composed_track(overrides: list[str]):
+    """:func:`compose_track`, or :class:`ConfigError` in one line naming the dotted key (with a close
+    name and the section's settings for an unknown one)."""
+    from hydra.errors import HydraException
+
+    from slipplan.app.errors import composition_error
+
+    try:
+        return compose_track(overrides)
+    except (HydraException, OmegaConfBaseException, ValueError) as err:
+        message = composition_error(overrides, err)
+        key = message.split(":")[0]
+        if message.endswith(": no such setting") and "." in key:
+            section, _, name = key.rpartition(".")
+            known = track_keys(section, overrides)
+            message += f"{did_you_mean(name, known)} (settings: {', '.join(known)})"
+        raise ConfigError(message) from None
+
+
 def track_keys(section: str, overrides: list[str]) -> list[str]:
     """The settings of a section of the track config (``controller``: of the chosen controller)."""
     if section == "controller":

@@ -11,13 +11,9 @@ parsed (with :func:`track_spec`, ``tracking_set``), so that a bad value is one l
 
 from __future__ import annotations
 
-from hydra.errors import HydraException
-from omegaconf.errors import OmegaConfBaseException
-
 from slipplan.analysis.mismatch_matrix import Matrix, mismatches, noise_options
-from slipplan.app.config import ConfigError
-from slipplan.app.errors import composition_error, did_you_mean
-from slipplan.app.track_config import TrackSpec, compose_track, matrix_of, to_track_spec, track_keys
+from slipplan.app.errors import did_you_mean
+from slipplan.app.track_config import TrackSpec, composed_track, matrix_of, to_track_spec
 from slipplan.tracking.options import TrackingOptions
 from slipplan.validation import require
 
@@ -25,17 +21,7 @@ from slipplan.validation import require
 def track_spec(overrides: list[str]) -> tuple[TrackSpec, Matrix]:
     """conf/track.yaml with ``overrides``, validated, and its matrix; :class:`ConfigError` in one line
     naming the dotted key (the wording of ``slipplan-track``)."""
-    try:
-        cfg = compose_track(overrides)
-    except (HydraException, OmegaConfBaseException, ValueError) as err:
-        message = composition_error(overrides, err)
-        key = message.split(":")[0]
-        if message.endswith(": no such setting") and "." in key:
-            section, _, name = key.rpartition(".")
-            known = track_keys(section, overrides)
-            message += f"{did_you_mean(name, known)} (settings: {', '.join(known)})"
-        raise ConfigError(message) from None
-    spec = to_track_spec(cfg)
+    spec = to_track_spec(composed_track(overrides))
     return spec, matrix_of(spec.resolved)
 
 
