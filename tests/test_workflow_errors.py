@@ -3,7 +3,6 @@
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -32,9 +31,7 @@ def test_a_typo_in_tracking_set_is_one_line_before_any_job_and_keeps_the_stored_
     before = chunk.read_bytes(), chunk.stat().st_mtime_ns
     cmd = [str(SNAKEMAKE), "-s", str(work / "Snakefile"), "--cores", "2", *(["-n"] if dry_run else [])]
     cmd += ["tracking", "--config", f"tracking_set={TYPO}"]
-    start = time.perf_counter()
     res = subprocess.run(cmd, capture_output=True, text=True, cwd=work)
-    elapsed = time.perf_counter() - start
     out = res.stdout + res.stderr
     assert res.returncode != 0
     errors = [line for line in out.splitlines() if line.startswith("slipplan")]
@@ -44,5 +41,5 @@ def test_a_typo_in_tracking_set_is_one_line_before_any_job_and_keeps_the_stored_
         "position_noise, heading_noise, seeds)"
     ]
     assert "Traceback" not in out and "CalledProcessError" not in out and "localrule" not in out
-    assert elapsed < 10, f"{elapsed:.1f} s"
+    assert not (work / "logs").exists() and not (work / "results/runs").exists()  # no job started
     assert (chunk.read_bytes(), chunk.stat().st_mtime_ns) == before
