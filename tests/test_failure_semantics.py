@@ -397,3 +397,10 @@ def test_a_truncated_sweep_index_is_recomputed(tmp_path, monkeypatch):
     wf.sweep_index.cache_clear()
     assert wf.sweep_index("ci") == first and json.loads(cache.read_text()) == first
     wf.sweep_index.cache_clear()
+
+
+@pytest.mark.parametrize("override", ["strict=maybe", "verbose=2x"])
+def test_a_switch_that_is_not_true_or_false_is_named_with_its_value(override):
+    key, value = override.split("=")
+    with pytest.raises(ConfigError, match=f"^{key}: must be true or false, got '{value}'$"):
+        validate_jobs([override], multirun=False)

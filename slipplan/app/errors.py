@@ -42,6 +42,10 @@ def composition_error(job: list[str], err: Exception) -> str:
         key = re.search(r"full_key: (\S+)", text)
         kind = {"Float": "a number", "Integer": "an integer"}.get(converted.group(2), converted.group(2))
         return f"{key.group(1) if key else ' '.join(job)}: must be {kind}, got {converted.group(1)!r}"
+    boolean = re.search(r"Value '([^']*)' is not a valid bool", text)
+    if boolean:
+        key = re.search(r"full_key: (\S+)", text)
+        return f"{key.group(1) if key else ' '.join(job)}: must be true or false, got {boolean.group(1)!r}"
     if "Config group override must be a string" in text:
         return f"{' '.join(job)}: a config group needs the name of one of its options"
     first = next((line.strip() for line in str(err).splitlines() if line.strip()), type(err).__name__)
