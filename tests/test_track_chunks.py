@@ -8,7 +8,7 @@ import pytest
 
 from slipplan.analysis.mismatch_matrix import mismatches, noise_options
 from slipplan.analysis.tracking import track_plan
-from slipplan.app.track_matrix import chunk_cells, plan_cells, track_chunk, track_spec
+from slipplan.app.track_matrix import chunk_cells, plan_cells, track_block, track_spec
 from slipplan.app.workflow import sweep_index
 from slipplan.app.workflow_config import TRACKING_CHUNKS
 from slipplan.planning.planner import plan
@@ -41,11 +41,17 @@ def values(rows) -> pd.DataFrame:
 
 def test_the_matrix_rows_do_not_depend_on_the_number_of_chunks(small):
     plans, matrix, options, settings = small
-    whole, whole_frames = track_chunk(plans, matrix, options, settings, 0, 1)
+    surfaces = [stored[2]["surface"] for stored in plans]
+
+    def chunk_rows(chunk, chunks):
+        block = chunk_cells(surfaces, matrix, options, chunk, chunks)
+        return track_block(plans, block, matrix, options, settings)
+
+    whole, whole_frames = chunk_rows(0, 1)
     assert len(whole) == 5 * 2
     rows, frames = [], []
     for chunk in range(3):  # blocks of 1, 2 and 2 cells: the last straddles the two plans
-        r, f = track_chunk(plans, matrix, options, settings, chunk, 3)
+        r, f = chunk_rows(chunk, 3)
         rows += r
         frames += f
     pd.testing.assert_frame_equal(values(rows), values(whole))

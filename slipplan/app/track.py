@@ -129,7 +129,7 @@ def _one(spec: TrackSpec) -> None:
 
 def _matrix(args) -> None:
     from slipplan.app.store import provenance
-    from slipplan.app.track_matrix import chunk_cells, track_chunk
+    from slipplan.app.track_matrix import chunk_cells, track_block
     from slipplan.app.tracking_store import write_tracking
 
     spec = _spec_or_exit(args.set)
@@ -143,8 +143,7 @@ def _matrix(args) -> None:
     out = Path(args.out)
     _writable_or_exit(out, "--out")
     try:  # chunk k of n: the k-th contiguous block of the (plan, cell) list (slipplan.app.track_matrix)
-        rows, frames = track_chunk(loaded, matrix, spec.options, spec.settings_of(matrix.controllers),
-                                   args.chunk, args.chunks)  # fmt: skip
+        rows, frames = track_block(loaded, mine, matrix, spec.options, spec.settings_of(matrix.controllers))
     except ConfigError as err:
         _exit_config(err)
     meta = provenance({**spec.resolved, "plans": [str(stored[i][0]) for i, _ in mine]})

@@ -41,13 +41,13 @@ def chunk_cells(surfaces: list[str], matrix: Matrix, options: TrackingOptions, c
     return list(by_plan.items())
 
 
-def track_chunk(plans: list, matrix: Matrix, options: TrackingOptions, settings: dict, chunk, chunks):
-    """The rows and trajectories of chunk ``chunk`` of ``chunks`` of the matrix on ``plans`` (each a
-    stored (spec, lambda, summary row), in the matrix's plan order)."""
+def track_block(plans: list, block: list, matrix: Matrix, options: TrackingOptions, settings: dict):
+    """The rows and trajectories of a chunk's ``block`` (:func:`chunk_cells`) of the matrix on ``plans``
+    (each a stored (spec, lambda, summary row), in the matrix's plan order)."""
     from slipplan.analysis.tracking import track_plan
 
     rows, frames = [], []
-    for i, cells in chunk_cells([p[2]["surface"] for p in plans], matrix, options, chunk, chunks):
+    for i, cells in block:
         r, f = track_plan(*plans[i], matrix, options, settings, cells=cells)
         rows += r
         frames += f
