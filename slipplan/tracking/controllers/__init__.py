@@ -31,6 +31,7 @@ from slipplan.registry import LazyRegistry
 CONTROLLERS = LazyRegistry(
     __name__,
     {
+        "learning": "learning",
         "open_loop": "open_loop",
         "tvlqr": "tvlqr",
         "nmpc": "nmpc",

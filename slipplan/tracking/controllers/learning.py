@@ -1,0 +1,217 @@
+"""``learning``: identify the ground online, re-plan on what was learned, track with nmpc.
+
+At each sample t_k, with the state measured at t_j (j <= k):
+
+1. **Identify.** The last measured interval goes to :class:`slipplan.tracking.identification.Identifier`:
+   a bank of the seven Table 2 curves, each with its own fitted mass, scored over the last
+   ``window`` intervals, names a surface once the scores tell them apart (``excitation``); a
+   regularised fit then refines the curve's scale, its shape and the mass.  Until a surface is
+   named the estimate holds (at the start: the nominal model).
+2. **Track.** :mod:`~slipplan.tracking.controllers.nmpc` (its settings are this controller's
+   ``iterations`` ... ``max_steps``) follows the current plan, predicting with the learned model
+   once a surface is named.
+3. **Re-plan.** Once a surface is named, if the learned model predicts from the measured state that
+   the current plan ends farther than ``replan_threshold`` from the target, a re-plan starts
+   (:mod:`slipplan.tracking.replan`): it plans from the state predicted at t_k+d, d =
+   ``replan_delay``, and until t_k+d the current plan's torques are applied unchanged.  From t_k+d
+   the new plan, if it ends closer than the current one on the learned model and within the torque
+   limit, is tracked by a new nmpc on the learned model when it meets the target there; a new plan
+   that only gets closer is driven open loop (its held torques).  When no plan meets the target
+   (the planner does not converge), the controller drives open loop whichever torques the learned
+   model says end closest: the new plan's or the current plan's, so that on unreachable ground it
+   ends as close as it can rather than let nmpc chase a target out of reach.  At most
+   ``max_replans`` re-plans are started, none with less than ``min_horizon`` s left, and none within
+   ``window`` samples of the last one's start.
+
+Before the ground is identified the plan's own held torques are applied (open loop): nmpc on a
+wrong model is what carries the robot off the plan in the first place.
+
+Every re-plan is recorded in ``replans`` and the estimate at every sample in ``estimates``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipplan.model.dynamics import output
+from slipplan.planning.problem import PlannerOptions
+from slipplan.simulation.sampled import predict
+from slipplan.tracking import replan as replanning
+from slipplan.tracking.controllers import nmpc
+from slipplan.tracking.identification import Identifier, Interval, learned_model
+from slipplan.validation import Interval as Bound
+
+LABEL = "learning"  # as the figures and tables print it
+STATELESS = False
+BOUNDS = {
+    **nmpc.BOUNDS,
+    "window": Bound(2, 1000, integer=True),  # intervals the bank scores
+    "excitation": Bound(0.0, 1.0),  # (m/s)^2 per interval: the score gap that names a surface
+    "replan_threshold": Bound(0.0, 1e3),  # m: a predicted miss beyond this starts a re-plan
+    "replan_delay": Bound(1, 1e4, integer=True),  # samples from a re-plan's start to its torques
+    "max_replans": Bound(0, 1000, integer=True),
+    "min_horizon": Bound(0.0, 1e4),  # s: no re-plan with less time left
+    "replan_max_iter": Bound(1, 1e4, integer=True),  # the robust planner's iterations
+}
+
+
+@dataclass(frozen=True)
+class Settings(nmpc.Settings):
+    window: int = 4
+    excitation: float = 1e-12
+    replan_threshold: float = 0.005
+    replan_delay: int = 2
+    max_replans: int = 4
+    min_horizon: float = 0.5
+    replan_max_iter: int = 30
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        from slipplan.validation import check_fields
+
+        check_fields("controller", self, BOUNDS)
+
+
+def _nmpc_settings(settings: Settings) -> nmpc.Settings:
+    names = [f.name for f in dataclasses.fields(nmpc.Settings)]
+    return nmpc.Settings(**{n: getattr(settings, n) for n in names})
+
+
+@dataclass
+class _Pending:
+    """A re-plan started at ``sample``: the torques committed until ``effective``, and what follows."""
+
+    sample: int
+    effective: int
+    torques: np.ndarray  # (d, 2): applied over samples sample .. effective - 1
+    inner: nmpc.Controller | None = None  # the new plan's tracker (None: the current one goes on)
+    open_torques: np.ndarray | None = None  # (N - effective, 2): driven open loop from effective on
+
+
+class Controller:
+    def __init__(self, reference, settings: Settings = Settings()) -> None:
+        self.reference, self.settings = reference, settings
+        self.nominal = reference.problem.model
+        self.limit = self.nominal.robot.torque_limit
+        self.ts, n = reference.sample_period, reference.n_samples
+        self.identifier = Identifier(
+            self.nominal, self.ts, reference.options, settings.window, settings.excitation
+        )
+        self.inner, self.offset = nmpc.Controller(reference, _nmpc_settings(settings)), 0
+        self.open_torques: np.ndarray | None = reference.u  # until identified: the plan, open loop
+        self.open_start = 0
+        self.retired_failures = 0
+        self.measured: dict[int, np.ndarray] = {}
+        self.applied = np.zeros((n, 2))
+        self.pending: _Pending | None = None
+        self.replans: list[replanning.Replan] = []
+        self.estimates: list = []  # the estimate at each sample
+        self.last_start = -(10**9)
+
+    @property
+    def failures(self) -> int:
+        return self.retired_failures + self.inner.failures
+
+    def control(self, k: int, j: int, x_measured: np.ndarray) -> np.ndarray:
+        self.measured[j] = x_measured
+        if j - 1 in self.measured:
+            self._identify(Interval(self.measured[j - 1], self.applied[j - 1], x_measured))
+        self.estimates.append(self.identifier.estimate)
+        if self.pending is not None and k == self.pending.effective:
+            self._take_effect(self.pending)
+        if self.pending is not None:
+            u = self.pending.torques[k - self.pending.sample]
+        else:
+            u = np.clip(self._track(k, j, x_measured), -self.limit, self.limit)
+            if self._should_replan(k, j, x_measured):
+                self._start_replan(k, j, x_measured, u)
+            elif self.open_torques is not None and not self.replans and self.identifier.estimate.surface:
+                self.open_torques = None  # identified, and the plan still meets the target: nmpc takes over
+        self.inner.applied[k - self.offset] = u  # what was applied, within the robot's limit
+        self.applied[k] = u
+        return u
+
+    def _identify(self, interval: Interval) -> None:
+        estimate = self.identifier.update(interval)
+        if estimate.surface is not None:
+            self.inner.p = learned_model(self.nominal, estimate).pack()
+
+    def _track(self, k: int, j: int, x_measured: np.ndarray) -> np.ndarray:
+        if self.open_torques is not None:
+            return self.open_torques[k - self.open_start]
+        local_k, local_j = k - self.offset, j - self.offset
+        if local_j < 0:  # a late measurement from before the new plan: its own torque
+            return self.inner.reference.u[local_k]
+        return self.inner.control(local_k, local_j, x_measured)
+
+    def _remaining_error(self, k: int, x: np.ndarray) -> float:
+        """|y(T) - y_d| of the current plan's coefficients from state ``x`` at sample k, learned model."""
+        inner = self.inner
+        times = inner.reference.t[k - self.offset :]
+        if times.size < 2:
+            return 0.0
+        pred = predict(inner.model, inner.basis, inner.lam, x, times, sensitivity=False,
+                       options=inner.options, p=inner.p)  # fmt: skip
+        if not pred.success:
+            return np.inf
+        return float(np.linalg.norm(output(pred.x[-1], inner.p) - self.reference.problem.target))
+
+    def _should_replan(self, k: int, j: int, x_measured: np.ndarray) -> bool:
+        s, n = self.settings, self.reference.n_samples
+        if self.identifier.estimate.surface is None or len(self.replans) >= s.max_replans:
+            return False
+        if k - self.last_start < s.window or (n - k - s.replan_delay) * self.ts < s.min_horizon:
+            return False
+        if self.inner.held is not None:  # in nmpc's held tail
+            return False
+        if self.open_torques is not None and (self.offset or self.replans):
+            return True  # driving the closest plan open loop: from a later state a plan may reach
+        return self._remaining_error(j, x_measured) > s.replan_threshold
+
+    def _current_torques(self, k: int) -> np.ndarray:
+        """The held torques the current plan gives samples k .. N - 1 without further feedback."""
+        if self.open_torques is not None:
+            return self.open_torques[k - self.open_start :]
+        inner = self.inner
+        coefficients = inner.lam.reshape(inner.basis.n_inputs, inner.basis.n_per_input)
+        return inner._hold[k - self.offset :] @ coefficients.T
+
+    def _start_replan(self, k: int, j: int, x_measured: np.ndarray, u_k: np.ndarray) -> None:
+        s, ref, inner = self.settings, self.reference, self.inner
+        self.last_start, effective = k, k + s.replan_delay
+        current = self._current_torques(k)
+        self.pending = pending = _Pending(k, effective, np.array([u_k, *current[1 : s.replan_delay]]))
+        model = learned_model(self.nominal, self.identifier.estimate)
+        chain = np.vstack([self.applied[j:k], pending.torques])
+        x_start = replanning.predicted_state(model, x_measured, chain, self.ts, inner.options, model.pack())
+        if x_start is None:
+            return
+        shift = ref.t[effective] - ref.t[self.offset]  # the current plan's local time at t_k+d
+
+        def current_torque(t):
+            return inner.basis.controls(t + shift, inner.lam)
+
+        problem = replanning.remaining_problem(model, x_start, ref.problem.target, inner.basis.order,
+                                               ref.t[-1] - ref.t[effective], current_torque)  # fmt: skip
+        rest = current[s.replan_delay :]
+        error = replanning.held_error(model, x_start, rest, ref.problem.target, self.ts, inner.options)
+        options = PlannerOptions(method="robust", max_iter=s.replan_max_iter, simulation=inner.options)
+        new, record = replanning.replan(problem, error, options, self.limit, k, effective, self.ts, ref.hold)
+        self.replans.append(record)
+        if new is not None and record.predicted_error < options.tol:
+            pending.inner = nmpc.Controller(new, _nmpc_settings(s))
+        elif new is not None:
+            pending.open_torques = new.u
+        elif record.status not in ("kept", "rejected (converged)"):  # no plan meets the target
+            pending.open_torques = rest
+
+    def _take_effect(self, pending: _Pending) -> None:
+        self.pending = None
+        if pending.inner is not None:
+            self.retired_failures += self.inner.failures
+            self.inner, self.offset, self.open_torques = pending.inner, pending.effective, None
+        elif pending.open_torques is not None:
+            self.open_torques, self.open_start = pending.open_torques, pending.effective

@@ -1,0 +1,228 @@
+"""Online identification of the ground and the mass from what the robot measures.
+
+At each sample t_j the robot measures its speeds (:func:`speeds`: |(x_dot, y_dot)|, l theta_dot and
+the wheel rim speeds r phi_dot_i; the pose is noisy, the rates are not) and knows the torque u_j-1
+it held over the last interval.  Every model below predicts that interval from the state measured
+at t_j-1 under u_j-1 (one held step, :func:`slipplan.simulation.sampled.held_step`); its residual
+is speeds(x_j) minus the predicted speeds.
+
+(a) **The bank**: the nominal robot on each of the seven Table 2 surfaces, each with its own mass
+    factor m_i.  Every model's residual r_e and its derivative by m_i (a forward difference) are
+    kept over the last ``window`` intervals (:class:`WindowFit`); m_i is the regularised
+    least-squares fit over them (bounded to :data:`MASS_RANGE`) and the surface's score is the
+    fit's sum of squares.  The bank names the surface of the smallest score once the window is full
+    and the scores tell the surfaces apart: the next-best score exceeds the best by more than
+    ``excitation`` per interval.  Until then the estimate holds (at the start: the nominal model).
+(b) **The refinement**: from the named surface and its mass, the same windowed least squares on
+    three log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the
+    peak slip is ~ 1/c2) and the mass factor, regularised toward the bank's values and bounded to
+    :data:`FACTOR_RANGE` around the surface (the mass to :data:`MASS_RANGE`), so that with little
+    excitation the estimate stays the bank's.
+
+The learned model (:func:`learned_model`) is the nominal model on the refined curve with the refined
+mass; the rest of it (k_s, the load split, epsilon) stays the nominal's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipplan.model.params import P_MASS, P_WHEEL_LOAD, SlipModel
+from slipplan.model.surfaces import SURFACES, Surface
+from slipplan.simulation.options import IntegratorOptions
+from slipplan.simulation.sampled import held_step
+
+MASS_RANGE = (0.5, 2.0)  # the mass factor of every estimate stays in this range
+FACTOR_RANGE = (0.5, 2.0)  # the refinement's factors relative to the bank's surface and mass
+REGULARISATION = 1e-8  # (m/s)^2 per unit log-factor^2 (mass: per unit factor^2)
+RELATIVE_STEP = 1e-4  # of each forward difference
+
+
+def speeds(x: np.ndarray) -> np.ndarray:
+    """|(x_dot, y_dot)|, l theta_dot, r phi_dot_1, r phi_dot_2: what the identification fits.
+
+    They are measured without noise and do not depend on the heading, so the pose noise of the
+    measured state does not bias the fit (world-frame velocities would turn with it)."""
+    return np.array([np.hypot(x[5], x[6]), x[7], x[8], x[9]])
+
+
+@dataclass(frozen=True)
+class Interval:
+    """One sample interval as measured: the state at its start and end, the torque held over it."""
+
+    x_start: np.ndarray
+    u: np.ndarray
+    x_end: np.ndarray
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What the identification says at one sample."""
+
+    surface: str | None  # the bank's surface (None: not yet told apart)
+    c1: float  # the refined curve (the nominal's until a surface is named)
+    c2: float
+    c3: float
+    mass_factor: float
+    excitation: float  # the next-best bank score minus the best, per interval [(m/s)^2]
+
+    @property
+    def curve(self) -> Surface:
+        return Surface(f"learned_{self.surface or 'nominal'}", self.c1, self.c2, self.c3)
+
+    @property
+    def peak_friction(self) -> float:
+        return self.curve.peak_friction
+
+
+def learned_model(nominal: SlipModel, estimate: Estimate) -> SlipModel:
+    """The nominal model on the estimate's curve with its mass (F_Z follows the mass)."""
+    robot = dataclasses.replace(nominal.robot, mass=nominal.robot.mass * estimate.mass_factor)
+    return dataclasses.replace(nominal, robot=robot, surface=estimate.curve)
+
+
+def residual(p: np.ndarray, model: SlipModel, interval: Interval, ts: float, options) -> np.ndarray | None:
+    """speeds(x_end) minus the prediction of ``p`` from x_start under u (None if it fails)."""
+    step = held_step(model, interval.u, interval.x_start, ts, options=options, p=p)
+    return speeds(interval.x_end) - speeds(step.x) if step.success else None
+
+
+def linearised(packed, theta: np.ndarray, model: SlipModel, interval: Interval, ts: float, options):
+    """(r, P): the residual at ``theta`` and the prediction's forward-difference derivative by theta
+    (``packed(theta)`` is the parameter array), or None if a prediction fails."""
+    here = residual(packed(theta), model, interval, ts, options)
+    if here is None:
+        return None
+    columns = []
+    for i in range(theta.size):
+        d = np.zeros(theta.size)
+        d[i] = RELATIVE_STEP * max(abs(theta[i]), 1.0)
+        there = residual(packed(theta + d), model, interval, ts, options)
+        if there is None:
+            return None
+        columns.append((here - there) / d[i])
+    return here, np.array(columns).T
+
+
+class WindowFit:
+    """Regularised least squares over the last ``window`` linearised intervals (module docstring).
+
+    Entry e holds the residual r_e and the derivative P_e taken at theta_e; the fit minimises
+    sum_e |r_e - P_e (theta - theta_e)|^2 + REGULARISATION |theta - prior|^2 within [lo, hi]."""
+
+    def __init__(self, window: int, prior: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        self.entries: deque = deque(maxlen=window)
+        self.prior, self.lo, self.hi = prior, lo, hi
+        self.theta, self.score = prior.copy(), 0.0
+
+    def add(self, r: np.ndarray, p: np.ndarray) -> None:
+        self.entries.append((r, p, self.theta.copy()))
+        lhs = REGULARISATION * np.eye(self.theta.size)
+        rhs = REGULARISATION * self.prior
+        for r_e, p_e, theta_e in self.entries:
+            lhs = lhs + p_e.T @ p_e
+            rhs = rhs + p_e.T @ (r_e + p_e @ theta_e)
+        self.theta = np.clip(np.linalg.solve(lhs, rhs), self.lo, self.hi)
+        fitted = [r_e - p_e @ (self.theta - theta_e) for r_e, p_e, theta_e in self.entries]
+        self.score = float(sum(f @ f for f in fitted)) + REGULARISATION * float(
+            np.sum((self.theta - self.prior) ** 2)
+        )
+
+
+def _mass_packed(model: SlipModel):
+    p, follows = model.pack(), model.wheel_load is None
+
+    def packed(theta):
+        q = p.copy()
+        q[P_MASS] *= theta[0]
+        if follows:
+            q[P_WHEEL_LOAD] *= theta[0]
+        return q
+
+    return packed
+
+
+def _curve_packed(model: SlipModel):
+    s = model.surface
+
+    def packed(theta):
+        kappa, gamma, mass = np.exp(theta)
+        return learned_model(
+            model, Estimate(None, s.c1 * kappa, s.c2 * gamma, s.c3 * kappa, mass, 0.0)
+        ).pack()
+
+    return packed
+
+
+class Identifier:
+    """(a), then (b) of the module docstring: the estimate after every measured interval."""
+
+    def __init__(self, nominal: SlipModel, ts: float, options: IntegratorOptions, window: int,
+                 excitation: float) -> None:  # fmt: skip
+        self.ts, self.options, self.window, self.excitation = ts, options, window, excitation
+        self.names = tuple(SURFACES)
+        self.models = [dataclasses.replace(nominal, surface=SURFACES[n]) for n in self.names]
+        self.packed = [_mass_packed(m) for m in self.models]
+        one, lo, hi = np.ones(1), np.full(1, MASS_RANGE[0]), np.full(1, MASS_RANGE[1])
+        self.bank = [WindowFit(window, one, lo, hi) for _ in self.names]
+        self.intervals: deque = deque(maxlen=window)
+        self.named: int | None = None
+        self.curve: WindowFit | None = None
+        s = nominal.surface
+        self.estimate = Estimate(None, s.c1, s.c2, s.c3, 1.0, 0.0)
+
+    def _linearised(self, packed, theta, model, interval):
+        return linearised(packed, theta, model, interval, self.ts, self.options)
+
+    def update(self, interval: Interval) -> Estimate:
+        """The estimate after one more measured interval (an interval a model cannot predict is dropped)."""
+        terms = [self._linearised(self.packed[i], fit.theta, self.models[i], interval)
+                 for i, fit in enumerate(self.bank)]  # fmt: skip
+        if any(t is None for t in terms):
+            return self.estimate
+        for fit, (r, p) in zip(self.bank, terms, strict=True):
+            fit.add(r, p)
+        self.intervals.append(interval)
+        scores = np.array([fit.score for fit in self.bank])
+        order = np.argsort(scores)
+        gap = float(scores[order[1]] - scores[order[0]]) / len(self.intervals)
+        if len(self.intervals) < self.window or gap <= self.excitation:  # not told apart: it holds
+            self.estimate = dataclasses.replace(self.estimate, excitation=gap)
+            return self.estimate
+        i = int(order[0])
+        if i != self.named and not self._start_curve(i):
+            return self.estimate
+        if i == self.named and self._refresh_curve(interval) is None:
+            return self.estimate
+        kappa, gamma, mass = np.exp(self.curve.theta)
+        s = self.models[i].surface
+        self.estimate = Estimate(self.names[i], s.c1 * kappa, s.c2 * gamma, s.c3 * kappa, float(mass), gap)
+        return self.estimate
+
+    def _start_curve(self, i: int) -> bool:
+        """(b) afresh from surface i: the whole window linearised at the bank's mass."""
+        prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0])])
+        bound = math.log(FACTOR_RANGE[1])
+        lo = np.array([-bound, -bound, math.log(MASS_RANGE[0])])
+        hi = np.array([bound, bound, math.log(MASS_RANGE[1])])
+        curve = WindowFit(self.window, prior, lo, hi)
+        packed = _curve_packed(self.models[i])
+        for interval in self.intervals:
+            term = self._linearised(packed, curve.theta, self.models[i], interval)
+            if term is None:
+                return False
+            curve.add(*term)
+        self.named, self.curve = i, curve
+        return True
+
+    def _refresh_curve(self, interval: Interval):
+        packed = _curve_packed(self.models[self.named])
+        term = self._linearised(packed, self.curve.theta, self.models[self.named], interval)
+        if term is not None:
+            self.curve.add(*term)
+        return term

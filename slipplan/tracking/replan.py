@@ -1,0 +1,119 @@
+"""Re-planning the rest of a motion on a learned model, from a predicted state.
+
+A re-plan started at sample k takes effect at sample k + d (d = ``replan_delay``), so it plans from
+the state predicted at t_k+d: the chain of held steps on the learned model from the state measured
+at t_j (j <= k) under the torques already applied and those committed until t_k+d
+(:func:`predicted_state`).  The new plan is the project's own planner (``robust`` method) on the
+learned model from that state to the target, in a Fourier basis of the plan's order over
+[t_k+d, T] (:func:`remaining_problem`), warm-started from the current plan's remaining torques
+projected onto that basis (:func:`projected`: least squares on a dense grid).  If the current
+torques already meet the target on the learned model within the planner's tolerance, the re-plan
+keeps them (status ``kept``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from slipplan.model.basis import FourierBasis
+from slipplan.model.dynamics import output
+from slipplan.model.params import SlipModel
+from slipplan.planning.planner import plan
+from slipplan.planning.problem import PlannerOptions, PlanningProblem
+from slipplan.simulation.options import IntegratorOptions
+from slipplan.simulation.sampled import held_step
+from slipplan.tracking.reference import sample_plan
+
+PROJECTION_POINTS = 200  # the dense grid of the warm start's least squares
+
+
+@dataclass(frozen=True)
+class Replan:
+    """One re-plan, as the tracking table's ``replans`` record it."""
+
+    sample: int  # k: where it was started
+    effective: int  # k + d: where its torques start
+    status: str  # the planner's status; ``kept`` (the current plan meets the target); ``rejected (...)``
+    # (no closer than the current plan, or over the torque limit); ``reference_failure``
+    iterations: int
+    predicted_error: float  # |y(T) - y_d| of the new plan's held torques on the learned model [m]
+    current_error: float  # ... of the current plan's held torques from the same predicted state [m]
+    peak_torque: float  # the new plan's largest |u| [N m]
+    wall_s: float  # the planner's wall time (a measurement only: nothing depends on it)
+    accepted: bool
+
+
+def predicted_state(model: SlipModel, x_measured: np.ndarray, torques: np.ndarray, ts: float,
+                    options: IntegratorOptions, p: np.ndarray) -> np.ndarray | None:  # fmt: skip
+    """The state after holding each row of ``torques`` for ``ts`` from ``x_measured`` (None: a failure)."""
+    x = x_measured
+    for u in torques:
+        step = held_step(model, u, x, ts, options=options, p=p)
+        if not step.success:
+            return None
+        x = step.x
+    return x
+
+
+def projected(torque, basis: FourierBasis) -> np.ndarray:
+    """The coefficients of ``basis`` closest (least squares on a dense grid) to ``torque``: t -> (n, 2)."""
+    t = np.linspace(0.0, basis.horizon, PROJECTION_POINTS)
+    rows = basis.rows(t)
+    coefficients, *_ = np.linalg.lstsq(rows, torque(t), rcond=None)  # (2p + 1, 2)
+    return coefficients.T.ravel()
+
+
+def remaining_problem(model: SlipModel, x_start: np.ndarray, target: np.ndarray, order: int,
+                      horizon: float, torque) -> PlanningProblem:  # fmt: skip
+    """Plan from ``x_start`` to ``target`` in ``horizon`` s, warm-started from ``torque`` (t -> (n, 2))."""
+    basis = FourierBasis(order=order, horizon=horizon)
+    return PlanningProblem(model, x_start, target, basis, projected(torque, basis))
+
+
+def held_error(model: SlipModel, x_start: np.ndarray, torques: np.ndarray, target: np.ndarray, ts: float,
+               options: IntegratorOptions) -> float:  # fmt: skip
+    """|y(T) - y_d| of holding ``torques`` from ``x_start`` on ``model`` (inf if a step fails)."""
+    p = model.pack()
+    x = predicted_state(model, x_start, torques, ts, options, p)
+    return np.inf if x is None else float(np.linalg.norm(output(x, p) - target))
+
+
+def peak_torque(basis: FourierBasis, lam: np.ndarray) -> float:
+    t = np.linspace(0.0, basis.horizon, PROJECTION_POINTS)
+    return float(np.max(np.abs(basis.controls(t, lam))))
+
+
+def replan(problem: PlanningProblem, current_error: float, options: PlannerOptions, torque_limit: float,
+           sample: int, effective: int, ts: float, hold: str):  # fmt: skip
+    """(the new plan's sampled reference or None, its :class:`Replan` record).
+
+    ``current_error`` is the current plan's: its held torques from ``problem.x0`` on the learned
+    model.  The new plan is the robust planner's on ``problem``, brought to the sample grid with
+    ``hold`` (:func:`slipplan.tracking.reference.sample_plan`); it is accepted only if its held
+    torques end closer to the target than the current plan's and stay within ``torque_limit``."""
+    if current_error < options.tol:
+        peak = peak_torque(problem.basis, problem.lambda0)
+        return None, Replan(sample, effective, "kept", 0, current_error, current_error, peak, 0.0, False)
+    start = time.perf_counter()
+    result = plan(problem, dataclasses.replace(options, method="robust"), n_output=0)
+    status, reference, error = result.status.name, None, np.inf
+    if result.iterations and np.all(np.isfinite(result.lam)):  # 0: out of reach by the friction bound
+        try:
+            reference = sample_plan(
+                problem, result.lam, ts, hold, tol=options.tol, options=options.simulation
+            )
+            error = reference.terminal_error
+        except RuntimeError:  # its sampled reference failed on the learned model
+            status = "reference_failure"
+    wall = time.perf_counter() - start
+    peak = peak_torque(problem.basis, result.lam) if reference is not None else np.nan
+    if reference is not None and reference.u.size:
+        peak = max(peak, float(np.max(np.abs(reference.u))))
+    accepted = bool(error < current_error and peak <= torque_limit)
+    status = status if accepted or status == "reference_failure" else f"rejected ({status})"
+    record = Replan(sample, effective, status, result.iterations, error, current_error, peak, wall, accepted)
+    return (reference if accepted else None), record
