@@ -38,7 +38,7 @@ import numpy as np
 
 from slipplan.model.dynamics import output
 from slipplan.planning.problem import PlannerOptions
-from slipplan.simulation.sampled import predict
+from slipplan.simulation.sampled import held_step, predict
 from slipplan.tracking import replan as replanning
 from slipplan.tracking.controllers import nmpc
 from slipplan.tracking.identification import Identifier, Interval, learned_model
@@ -55,6 +55,7 @@ BOUNDS = {
     "max_replans": Bound(0, 1000, integer=True),
     "min_horizon": Bound(0.0, 1e4),  # s: no re-plan with less time left
     "replan_max_iter": Bound(1, 1e4, integer=True),  # the robust planner's iterations
+    "pose_gain": Bound(0.0, 1.0, lo_open=True),  # the pose filter's gain (1: the measured pose itself)
 }
 
 
@@ -62,11 +63,12 @@ BOUNDS = {
 class Settings(nmpc.Settings):
     window: int = 4
     excitation: float = 1e-12
-    replan_threshold: float = 0.005
+    replan_threshold: float = 0.02
     replan_delay: int = 2
     max_replans: int = 4
     min_horizon: float = 0.5
     replan_max_iter: int = 30
+    pose_gain: float = 0.1
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -115,7 +117,21 @@ class Controller:
     def failures(self) -> int:
         return self.retired_failures + self.inner.failures
 
+    def _filtered(self, j: int, x_measured: np.ndarray) -> np.ndarray:
+        """The measured state with its pose blended with the one-step prediction from the last estimate:
+        pose = prediction + pose_gain (measured - prediction); the rates are the measured ones."""
+        if j - 1 not in self.measured:
+            return x_measured
+        step = held_step(self.nominal, self.applied[j - 1], self.measured[j - 1], self.ts,
+                         options=self.inner.options, p=self.inner.p)  # fmt: skip
+        if not step.success:
+            return x_measured
+        x = x_measured.copy()
+        x[:3] = step.x[:3] + self.settings.pose_gain * (x_measured[:3] - step.x[:3])
+        return x
+
     def control(self, k: int, j: int, x_measured: np.ndarray) -> np.ndarray:
+        x_measured = self._filtered(j, x_measured)
         self.measured[j] = x_measured
         if j - 1 in self.measured:
             self._identify(Interval(self.measured[j - 1], self.applied[j - 1], x_measured))
