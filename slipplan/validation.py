@@ -58,6 +58,7 @@ LIMITS: dict[str, Interval] = {
     "robot.mass": Interval(1e-2, 1e4),  # kg
     "robot.inertia": Interval(1e-4, 1e4),  # kg m^2
     "robot.wheel_inertia": Interval(1e-6, 1e2),  # kg m^2
+    "robot.torque_limit": Interval(0.0, 1e4, lo_open=True),  # N m, each wheel's motor
     "surface.c1": Interval(0.0, 10.0, lo_open=True),
     "surface.c2": Interval(0.0, 1e3, lo_open=True),
     "surface.c3": Interval(0.0, 10.0),

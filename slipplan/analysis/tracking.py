@@ -41,7 +41,10 @@ NOT_RUN = dict.fromkeys(
         "tracking_rms",
         "tracking_max",
         *INTEGRAL_NAMES,
+        "peak_torque",
+        "torque_limit",
         "saturated_s",
+        "saturated_share",
         "step_wall_median_ms",
         "step_wall_p95_ms",
         "step_wall_max_ms",
@@ -70,7 +73,8 @@ def build_controllers(reference: SampledReference, settings: dict) -> dict:
 
 
 def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray) -> dict:
-    """Terminal and tracking errors, integrals, saturation and wall time of one closed loop."""
+    """Terminal and tracking errors, integrals, torques (peak, limit, saturation) and wall time of one
+    closed loop."""
     target = reference.problem.target
     y = output(loop.x[-1], plant_p)
     reached = loop.t.size - 1
@@ -83,7 +87,10 @@ def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray) -> dict
         "tracking_rms": float(np.sqrt(np.mean(distance**2))),
         "tracking_max": float(np.max(distance)),
         **loop.integrals,
+        "peak_torque": float(np.max(np.abs(loop.u))) if loop.u.size else np.nan,
+        "torque_limit": float(loop.torque_limit),
         "saturated_s": float(np.count_nonzero(loop.saturated) * reference.sample_period),
+        "saturated_share": float(np.mean(loop.saturated)) if loop.saturated.size else np.nan,
         "step_wall_median_ms": float(np.median(wall_ms)),
         "step_wall_p95_ms": float(np.percentile(wall_ms, 95)),
         "step_wall_max_ms": float(np.max(wall_ms)),

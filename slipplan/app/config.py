@@ -57,6 +57,7 @@ class RobotConf:
     mass: float = MISSING
     inertia: float = MISSING
     wheel_inertia: float = MISSING
+    torque_limit: float = Robot.torque_limit  # N m per wheel; a closed loop's clip (docs/tracking.md)
 
 
 @dataclass
@@ -149,6 +150,10 @@ class SlipplanConf:
 
 #: Keys that say how the command runs, not what a run is: not in the run's config, nor in its run_id.
 CONSOLE_KEYS = ("output_root", "strict", "verbose")
+#: Keys added after runs were stored, with the value every run before them had: a run's id hashes
+#: such a key only where it differs from that value, so that adding a key renames no stored run
+#: (a stored config.yaml without it reads as that value too).
+ADDED_KEYS = {("robot", "torque_limit"): Robot.torque_limit}
 
 
 SECTIONS = {
@@ -208,8 +213,13 @@ def run_id(cfg: DictConfig) -> str:
 
 
 def run_id_of(data: dict) -> str:
-    """:func:`run_id` of a resolved run config given as plain data."""
-    digest = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:10]
+    """:func:`run_id` of a resolved run config given as plain data (:data:`ADDED_KEYS` at their value
+    left out of the hash)."""
+    hashed = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
+    for (section, key), value in ADDED_KEYS.items():
+        if key in (hashed.get(section) or {}) and hashed[section][key] == value:
+            del hashed[section][key]
+    digest = hashlib.sha256(json.dumps(hashed, sort_keys=True).encode()).hexdigest()[:10]
     head = data["experiment"] or "run"
     return f"{head}-{data['surface']['name']}-{data['objective']['name']}-p{data['basis']['order']}-{digest}"
 

@@ -30,6 +30,11 @@ class Robot:
         I [kg m^2], moment of inertia of the robot about the vertical axis.
     wheel_inertia : float
         I_w [kg m^2], moment of inertia of each wheel about its axle.
+    torque_limit : float
+        [N m], the largest |u_i| each wheel's motor gives.  The default, 3 N m, lies above every
+        stored paper plan's peak (0.75 N m) and the robust planner's plans of those tasks on every
+        Table 2 surface (at most 2.6 N m), so it bounds a controller, not a plan.  Planning does not
+        read it; a closed loop clips its torques to it (:func:`slipplan.tracking.loop.closed_loop`).
     """
 
     name: str
@@ -38,9 +43,10 @@ class Robot:
     mass: float
     inertia: float
     wheel_inertia: float
+    torque_limit: float = 3.0
 
     def __post_init__(self) -> None:
-        for field in ("half_axle", "wheel_radius", "mass", "inertia", "wheel_inertia"):
+        for field in ("half_axle", "wheel_radius", "mass", "inertia", "wheel_inertia", "torque_limit"):
             check(f"robot.{field}", getattr(self, field))
 
     @property

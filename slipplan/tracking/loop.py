@@ -4,13 +4,14 @@ At each t_k = k Ts the controller receives the measured state (the true state pl
 options' pose noise, ``delay_samples`` late) and returns torques held over [t_k, t_k+1); the
 plant integrates the true model over the interval with the reference's integrator options
 (:func:`slipplan.simulation.sampled.held_step`: the tolerances, step budget and fallback of
-planning).  Every applied torque is stored, so the run can be replayed open loop.
+planning).  No applied torque exceeds :func:`torque_limit` (the nominal robot's motors, and
+``tracking.torque_limit`` where that is smaller): a controller's wish is clipped to it.  Every
+applied torque is stored, so the run can be replayed open loop.
 """
 
 from __future__ import annotations
 
 import enum
-import math
 import time
 from dataclasses import dataclass
 
@@ -41,6 +42,7 @@ class ClosedLoop:
     measured: np.ndarray  # (n, 10) what the controller was sent at each sample
     u: np.ndarray  # (n, 2) the torques applied over [t_k, t_k+1)
     saturated: np.ndarray  # (n,) bool: u_k was clipped to the torque limit
+    torque_limit: float  # [N m] the limit in force (:func:`torque_limit`)
     compute_s: np.ndarray  # (n,) the controller's wall time at each sample (a measurement only)
     integrals: dict[str, float]  # Table 3's four integrals over the run, on the true model
     status: LoopStatus
@@ -55,6 +57,13 @@ def measurement_noise(options: TrackingOptions, n: int, half_axle: float) -> np.
         sigma = np.array([options.position_noise, options.position_noise, half_axle * options.heading_noise])
         noise[:, :3] = rng.standard_normal((n, 3)) * sigma
     return noise
+
+
+def torque_limit(reference: SampledReference, options: TrackingOptions) -> float:
+    """The largest |u_i| [N m] a closed loop applies: the nominal robot's ``torque_limit``, or
+    ``options.torque_limit`` where that is set and smaller."""
+    limit = reference.problem.model.robot.torque_limit
+    return limit if options.torque_limit is None else min(limit, options.torque_limit)
 
 
 def closed_loop(
@@ -76,7 +85,7 @@ def closed_loop(
     measured, u = np.empty((n, N_STATE)), np.empty((n, 2))
     saturated, compute = np.zeros(n, dtype=bool), np.empty(n)
     totals = dict.fromkeys(INTEGRAL_NAMES, 0.0)
-    limit = math.inf if options.torque_limit is None else options.torque_limit
+    limit = torque_limit(reference, options)
     status, message, reached = LoopStatus.completed, LoopStatus.completed.value, n
     for k in range(n):
         measured[k] = x[k] + noise[k]
@@ -101,6 +110,7 @@ def closed_loop(
         measured[:m],
         u[:m],
         saturated[:m],
+        limit,
         compute[:m],
         totals,
         status,

@@ -23,7 +23,9 @@ class TrackingOptions:
         measured x, y and theta (0: exact measurement); the velocities are measured exactly.
     seed : the noise generator's seed (numpy's default_rng).
     delay_samples : the measurement reaches the controller this many samples late (0 or 1).
-    torque_limit : |u_i| <= this [N m] (None: no limit); a clipped sample counts as saturated.
+    torque_limit : |u_i| <= this [N m] besides the nominal robot's own ``robot.torque_limit``
+        (None, the default: that one alone); the smaller of the two is in force, and a clipped
+        sample counts as saturated.
     """
 
     sample_period: float = 0.05
