@@ -14,13 +14,14 @@ is speeds(x_j) minus the predicted speeds.
     and the scores tell the surfaces apart: the next-best score exceeds the best by more than
     ``excitation`` per interval.  Until then the estimate holds (at the start: the nominal model).
 (b) **The refinement**: from the named surface and its mass, the same windowed least squares on
-    three log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the
-    peak slip is ~ 1/c2) and the mass factor, regularised toward the bank's values and bounded to
-    :data:`FACTOR_RANGE` around the surface (the mass to :data:`MASS_RANGE`), so that with little
-    excitation the estimate stays the bank's.
+    four log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the
+    peak slip is ~ 1/c2), the mass factor, and a factor of the lateral attenuation k_s (Eq. 3),
+    regularised toward the bank's values and bounded (kappa, gamma to :data:`FACTOR_RANGE`, the
+    mass to :data:`MASS_RANGE`, k_s to :data:`K_S_RANGE`), so that with little excitation the
+    estimate stays the bank's.
 
 The learned model (:func:`learned_model`) is the nominal model on the refined curve with the refined
-mass; the rest of it (k_s, the load split, epsilon) stays the nominal's.
+mass and k_s; the rest of it (the load split, epsilon) stays the nominal's.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from slipplan.simulation.sampled import held_step
 
 MASS_RANGE = (0.5, 2.0)  # the mass factor of every estimate stays in this range
 FACTOR_RANGE = (0.5, 2.0)  # the refinement's factors relative to the bank's surface and mass
+K_S_RANGE = (0.5, 0.999)  # the refined k_s stays here (below 1: room for its forward difference)
 REGULARISATION = 1e-8  # (m/s)^2 per unit log-factor^2 (mass: per unit factor^2)
 RELATIVE_STEP = 1e-4  # of each forward difference
 
@@ -70,6 +72,7 @@ class Estimate:
     c3: float
     mass_factor: float
     excitation: float  # the next-best bank score minus the best, per interval [(m/s)^2]
+    lateral_attenuation: float | None = None  # the refined k_s (None: the nominal's)
 
     @property
     def curve(self) -> Surface:
@@ -83,7 +86,8 @@ class Estimate:
 def learned_model(nominal: SlipModel, estimate: Estimate) -> SlipModel:
     """The nominal model on the estimate's curve with its mass (F_Z follows the mass)."""
     robot = dataclasses.replace(nominal.robot, mass=nominal.robot.mass * estimate.mass_factor)
-    return dataclasses.replace(nominal, robot=robot, surface=estimate.curve)
+    k_s = estimate.lateral_attenuation or nominal.lateral_attenuation
+    return dataclasses.replace(nominal, robot=robot, surface=estimate.curve, lateral_attenuation=k_s)
 
 
 def residual(p: np.ndarray, model: SlipModel, interval: Interval, ts: float, options) -> np.ndarray | None:
@@ -147,14 +151,18 @@ def _mass_packed(model: SlipModel):
     return packed
 
 
-def _curve_packed(model: SlipModel):
+def _curve_estimate(model: SlipModel, theta: np.ndarray, name: str | None, excitation: float) -> Estimate:
+    """The estimate of theta = log (kappa, gamma, mass factor, k_s factor) on ``model``'s surface."""
+    kappa, gamma, mass, k_s = np.exp(theta)
     s = model.surface
+    return Estimate(name, s.c1 * kappa, s.c2 * gamma, s.c3 * kappa, float(mass), excitation,
+                    float(model.lateral_attenuation * k_s))  # fmt: skip
+
+
+def _curve_packed(model: SlipModel):
 
     def packed(theta):
-        kappa, gamma, mass = np.exp(theta)
-        return learned_model(
-            model, Estimate(None, s.c1 * kappa, s.c2 * gamma, s.c3 * kappa, mass, 0.0)
-        ).pack()
+        return learned_model(model, _curve_estimate(model, theta, None, 0.0)).pack()
 
     return packed
 
@@ -199,17 +207,15 @@ class Identifier:
             return self.estimate
         if i == self.named and self._refresh_curve(interval) is None:
             return self.estimate
-        kappa, gamma, mass = np.exp(self.curve.theta)
-        s = self.models[i].surface
-        self.estimate = Estimate(self.names[i], s.c1 * kappa, s.c2 * gamma, s.c3 * kappa, float(mass), gap)
+        self.estimate = _curve_estimate(self.models[i], self.curve.theta, self.names[i], gap)
         return self.estimate
 
     def _start_curve(self, i: int) -> bool:
         """(b) afresh from surface i: the whole window linearised at the bank's mass."""
-        prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0])])
-        bound = math.log(FACTOR_RANGE[1])
-        lo = np.array([-bound, -bound, math.log(MASS_RANGE[0])])
-        hi = np.array([bound, bound, math.log(MASS_RANGE[1])])
+        prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0]), 0.0])
+        bound, k_s = math.log(FACTOR_RANGE[1]), self.models[i].lateral_attenuation
+        lo = np.array([-bound, -bound, math.log(MASS_RANGE[0]), math.log(K_S_RANGE[0] / k_s)])
+        hi = np.array([bound, bound, math.log(MASS_RANGE[1]), math.log(K_S_RANGE[1] / k_s)])
         curve = WindowFit(self.window, prior, lo, hi)
         packed = _curve_packed(self.models[i])
         for interval in self.intervals:
