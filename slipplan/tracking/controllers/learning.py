@@ -110,6 +110,8 @@ class Controller:
         self.applied = np.zeros((n, 2))
         self.pending: _Pending | None = None
         self.replans: list[replanning.Replan] = []
+        self.committed: list[np.ndarray] = []  # per re-plan: the torques applied until it took effect
+        self.switches: list[int] = []  # the samples where a new plan's torques were first applied
         self.estimates: list = []  # the estimate at each sample
         self.last_start = -(10**9)
 
@@ -200,10 +202,13 @@ class Controller:
         self.last_start, effective = k, k + s.replan_delay
         current = self._current_torques(k)
         self.pending = pending = _Pending(k, effective, np.array([u_k, *current[1 : s.replan_delay]]))
+        self.committed.append(pending.torques)
         model = learned_model(self.nominal, self.identifier.estimate)
         chain = np.vstack([self.applied[j:k], pending.torques])
         x_start = replanning.predicted_state(model, x_measured, chain, self.ts, inner.options, model.pack())
-        if x_start is None:
+        if x_start is None:  # the learned model cannot predict the state where the plan would start
+            self.replans.append(replanning.Replan(k, effective, "prediction_failure", 0, np.inf, np.inf,
+                                                  np.nan, 0.0, False))  # fmt: skip
             return
         shift = ref.t[effective] - ref.t[self.offset]  # the current plan's local time at t_k+d
 
@@ -226,6 +231,8 @@ class Controller:
 
     def _take_effect(self, pending: _Pending) -> None:
         self.pending = None
+        if pending.inner is not None or pending.open_torques is not None:
+            self.switches.append(pending.effective)
         if pending.inner is not None:
             self.retired_failures += self.inner.failures
             self.inner, self.offset, self.open_torques = pending.inner, pending.effective, None

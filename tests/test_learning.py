@@ -1,0 +1,111 @@
+"""The learning tracker: online identification, re-planning on what was learned, learning across trials."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from slipplan.model.dynamics import output
+from slipplan.model.surfaces import SURFACES
+from slipplan.planning import plan
+from slipplan.planning.problem import PlannerOptions
+from slipplan.tracking import replan as replanning
+from slipplan.tracking.controllers import CONTROLLERS, learning, open_loop
+from slipplan.tracking.identification import Identifier, Interval
+from slipplan.tracking.loop import closed_loop
+from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.reference import sample_plan
+from slipplan.tracking.trials import next_reference
+from slipplan.tracking.truth import Mismatch, true_model
+
+TS = 0.05
+
+
+@pytest.fixture(scope="module")
+def fig3_reference(fig3, fig3_options):
+    lam = plan(fig3, fig3_options, n_output=0).lam
+    return sample_plan(fig3, lam, TS, tol=fig3_options.tol, options=fig3_options.simulation)
+
+
+def end_miss(loop, reference, truth) -> float:
+    y = output(loop.x[-1], truth.pack())
+    return float(np.hypot(*(y[:2] - reference.problem.target[:2])))
+
+
+@pytest.mark.parametrize("surface", tuple(SURFACES))
+def test_identification_recovers_a_table2_surface_from_its_own_simulated_measurements(
+    fig3_reference, surface
+):
+    """Fig. 3's plan driven open loop on ``surface``: within 0.5 s of motion the bank names it (or a curve
+    within 5 % of its peak friction) and the mass factor is 1 within 1 %."""
+    truth = true_model(fig3_reference.problem.model, Mismatch(surface=surface))
+    loop = closed_loop(fig3_reference, open_loop.Controller(fig3_reference), truth, TrackingOptions())
+    identifier = Identifier(fig3_reference.problem.model, TS, fig3_reference.options, 4, 1e-12)
+    named_at = None
+    for k in range(1, loop.u.shape[0]):
+        estimate = identifier.update(Interval(loop.x[k - 1], loop.u[k - 1], loop.x[k]))
+        if estimate.surface is not None and named_at is None:
+            named_at = k
+            first = estimate
+    assert named_at is not None and named_at * TS <= 0.5
+    peak = SURFACES[surface].peak_friction
+    assert first.surface == surface or abs(first.peak_friction - peak) <= 0.05 * peak
+    assert first.mass_factor == pytest.approx(1.0, rel=0.01)
+
+
+def test_on_the_nominal_model_a_replan_from_a_state_on_the_reference_changes_nothing(fig3_reference):
+    """From the reference state at t_k the rest of the plan already meets the target: the re-plan keeps it."""
+    ref, k = fig3_reference, 30
+    problem = replanning.remaining_problem(
+        ref.problem.model, ref.x[k], ref.problem.target, ref.problem.basis.order, ref.t[-1] - ref.t[k],
+        lambda t: ref.problem.basis.controls(t + ref.t[k], ref.lam),
+    )  # fmt: skip
+    error = replanning.held_error(ref.problem.model, ref.x[k], ref.u[k:], ref.problem.target, TS, ref.options)
+    new, record = replanning.replan(problem, error, PlannerOptions(simulation=ref.options),
+                                    3.0, k, k + 2, TS, ref.hold)  # fmt: skip
+    assert error < 1e-4
+    assert new is None and record.status == "kept" and not record.accepted
+
+
+@pytest.mark.parametrize("delay", [1, 3])
+def test_a_replans_new_torques_start_exactly_replan_delay_samples_after_it_was_started(fig3_reference, delay):
+    """On snow the first re-plan is accepted; until k + d the torques committed at k are applied, from k + d
+    the new plan's; the outcome ends within 2 cm."""
+    truth = true_model(fig3_reference.problem.model, Mismatch(surface="snow"))
+    controller = learning.Controller(fig3_reference, learning.Settings(replan_delay=delay))
+    loop = closed_loop(fig3_reference, controller, truth, TrackingOptions())
+    first = controller.replans[0]
+    assert first.accepted and first.effective == first.sample + delay
+    assert controller.switches[0] == first.sample + delay
+    np.testing.assert_array_equal(loop.u[first.sample : first.effective], controller.committed[0])
+    assert end_miss(loop, fig3_reference, truth) < 0.02
+
+
+def test_the_trial_errors_fall_on_a_mass_mismatch(fig3_reference):
+    """The plan driven open loop on the robot 20 % heavier misses by 0.54 m; trial 2's plan, re-made on the
+    model identified over trial 1, ends within 10 micrometres."""
+    truth = true_model(fig3_reference.problem.model, Mismatch(mass_factor=1.2))
+    errors, reference = [], fig3_reference
+    for _ in range(2):
+        loop = closed_loop(reference, open_loop.Controller(reference), truth, TrackingOptions())
+        errors.append(end_miss(loop, reference, truth))
+        reference = next_reference(reference, loop, 1e-4)
+    assert errors[0] == pytest.approx(0.539, abs=0.005)
+    assert errors[1] < 1e-5
+
+
+def test_the_learning_controller_never_applies_more_than_the_robots_torque_limit(fig3_reference):
+    robot = dataclasses.replace(fig3_reference.problem.model.robot, torque_limit=0.8)
+    model = dataclasses.replace(fig3_reference.problem.model, robot=robot)
+    reference = dataclasses.replace(
+        fig3_reference, problem=dataclasses.replace(fig3_reference.problem, model=model)
+    )
+    truth = true_model(model, Mismatch(surface="snow"))
+    controller = learning.Controller(reference, learning.Settings())
+    loop = closed_loop(reference, controller, truth, TrackingOptions())
+    assert np.max(np.abs(loop.u)) <= 0.8
+    assert np.max(np.abs(controller.applied)) <= 0.8
+
+
+def test_learning_is_the_first_registered_controller():
+    assert next(iter(CONTROLLERS)) == "learning"
