@@ -147,7 +147,8 @@ def tracking_figures() -> dict[str, float]:
     """NMPC's p95 wall time per sample (Fig. 3's plan on snow, default Ts and budget), Ts, TV-LQR gains."""
     import numpy as np
 
-    from slipplan.tracking.controllers import adaptive_nmpc, nmpc, tvlqr
+    from slipplan.model.surfaces import SURFACES
+    from slipplan.tracking.controllers import adaptive_nmpc, learning, nmpc, tvlqr
     from slipplan.tracking.loop import closed_loop
     from slipplan.tracking.options import TrackingOptions
     from slipplan.tracking.reference import sample_plan
@@ -164,7 +165,15 @@ def tracking_figures() -> dict[str, float]:
                 for _ in range(REPEATS)]  # fmt: skip
         return float(np.percentile(np.concatenate([run.compute_s for run in runs]), 95) * 1e3)
 
+    replans = []  # every re-plan of the learning controller, Fig. 3's plan on each Table 2 surface
+    for surface in SURFACES:
+        controller = learning.Controller(reference)
+        closed_loop(reference, controller, true_model(problem.model, Mismatch(surface=surface)), tracking)
+        replans += [r.wall_s for r in controller.replans if r.status != "kept"]
     return {
+        "learning_step_ms_p95": p95_ms(learning),
+        "replan_s_p95": float(np.percentile(replans, 95)),
+        "replan_delay_ms": learning.Settings().replan_delay * tracking.sample_period * 1e3,
         "nmpc_step_ms_p95": p95_ms(nmpc),
         "adaptive_nmpc_step_ms_p95": p95_ms(adaptive_nmpc),
         "tracking_sample_period_ms": tracking.sample_period * 1e3,

@@ -26,6 +26,9 @@ class TrackingOptions:
     torque_limit : |u_i| <= this [N m] besides the nominal robot's own ``robot.torque_limit``
         (None, the default: that one alone); the smaller of the two is in force, and a clipped
         sample counts as saturated.
+    trials : how many trials a controller that learns across trials (``learning``) drives; trial
+        j+1 drives a plan re-made on the model identified over trial j
+        (:mod:`slipplan.tracking.trials`).  Other controllers drive one.
     """
 
     sample_period: float = 0.05
@@ -35,11 +38,12 @@ class TrackingOptions:
     seed: int = 0
     delay_samples: int = 0
     torque_limit: float | None = None
+    trials: int = 1
 
     def __post_init__(self) -> None:
         if self.hold not in HOLDS:
             raise InvalidValue(f"tracking.hold: must be one of {HOLDS}, got {self.hold!r}")
-        for key in ("sample_period", "position_noise", "heading_noise", "seed", "delay_samples"):
+        for key in ("sample_period", "position_noise", "heading_noise", "seed", "delay_samples", "trials"):
             check(f"tracking.{key}", getattr(self, key))
         if self.torque_limit is not None:
             check("tracking.torque_limit", self.torque_limit)

@@ -18,6 +18,7 @@ import numpy as np
 from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions
 from slipplan.tracking.identification import Identifier, Interval, learned_model
+from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.reference import SampledReference, sample_plan
 
 EXCITATION = 1e-12  # (m/s)^2 per interval: as the learning controller's default
@@ -53,3 +54,16 @@ def next_reference(reference: SampledReference, loop, tol: float) -> SampledRefe
         return reference
     limit = reference.problem.model.robot.torque_limit
     return new if float(np.max(np.abs(new.u))) <= limit else reference
+
+
+def trial_loops(reference: SampledReference, controller_of, plant, options, tol: float) -> list:
+    """[(reference, controller, closed loop)] of ``options.trials`` trials (module docstring).
+
+    ``controller_of(reference)`` builds a trial's controller on its reference."""
+    out = []
+    for trial in range(options.trials):
+        if trial:
+            reference = next_reference(reference, out[-1][2], tol)
+        controller = controller_of(reference)
+        out.append((reference, controller, closed_loop(reference, controller, plant, options)))
+    return out

@@ -46,6 +46,7 @@ from slipplan.validation import Interval as Bound
 
 LABEL = "learning"  # as the figures and tables print it
 STATELESS = False
+TRIALS = True  # it learns across trials (tracking.trials): slipplan.tracking.trials
 BOUNDS = {
     **nmpc.BOUNDS,
     "window": Bound(2, 1000, integer=True),  # intervals the bank scores
