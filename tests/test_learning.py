@@ -109,3 +109,17 @@ def test_the_learning_controller_never_applies_more_than_the_robots_torque_limit
 
 def test_learning_is_the_first_registered_controller():
     assert next(iter(CONTROLLERS)) == "learning"
+
+
+@pytest.mark.parametrize(
+    "setting, key",
+    [("controller.window=1", "controller.window"), ("controller.replan_delay=0", "controller.replan_delay"),
+     ("controller.pose_gain=2", "controller.pose_gain"), ("tracking.trials=0", "tracking.trials")],
+)  # fmt: skip
+def test_a_bad_learning_key_exits_2_with_its_name(setting, key, capsys):
+    from slipplan.app.track import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["plan=fig3", setting])
+    assert exit_.value.code == 2
+    assert key in capsys.readouterr().err
