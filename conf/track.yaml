@@ -13,6 +13,9 @@ defaults:
 
 plan: ???  # a stored run directory: results/runs/<run_id> (its config.yaml and summary.parquet)
 output_root: results/tracking/single
+# the robust planner's run of each cell's plannability (docs/tracking.md), one JSON file per run,
+# shared by the matrix's chunks and kept across an interrupt (null: kept in memory only)
+plannable_cache: results/tracking/plannable
 
 matrix:  # each mismatch alone, on every paper plan; noise-free, then one noisy run per seed
   surfaces: [asphalt_dry, asphalt_wet, concrete_dry, cobblestones_dry, cobblestones_wet, snow, ice]

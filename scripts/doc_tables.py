@@ -38,13 +38,15 @@ def tracking_headline(t: pd.DataFrame) -> str:
     controllers = in_order(t["controller"])
     clean = t[~t["noisy"]]
     own = clean["truth_surface"] == clean["plan_surface"]
-    surface = (~own) & (clean["status"] == "completed")
+    plannable = clean["plannable"].astype(bool) if "plannable" in clean else clean["status"] == "completed"
+    surface = (~own) & plannable
     kinds = {
         "none": own & (clean["perturbation"] == "none"),
         "mass x0.9, x1.1": own & clean["perturbation"].isin(["mass x0.9", "mass x1.1"]),
         "mass x1.2": own & (clean["perturbation"] == "mass x1.2"),
         "k_s, c1, eps": own & clean["perturbation"].str.match(r"^(k_s|c1|eps)"),
-        "other surface, reachable": surface,
+        "other surface, plannable": surface,
+        "other surface, not plannable": (~own) & ~plannable,
     }
     lines = ["| mismatch (no noise) | cells | " + " | ".join(label(c) for c in controllers) + " |"]
     lines.append("| --- | --- |" + " --- |" * len(controllers))
@@ -69,7 +71,7 @@ def tracking_headline(t: pd.DataFrame) -> str:
     zoh = t.drop_duplicates("plan_run_id")["left_hold_error"]
     wall = t[t["controller"] == "nmpc"]["step_wall_p95_ms"]
     return "\n".join(lines) + (
-        f"\nwithin 2 cm on the reachable other-surface cells: {counts}"
+        f"\nwithin 2 cm on the plannable other-surface cells: {counts}"
         f"\nzero-order hold u(t_k), no feedback: {zoh.min():.3g}-{zoh.max():.3g} m"
         f"\nnmpc p95 wall per sample: median over runs {wall.median():.3g} ms, max {wall.max():.3g} ms"
         f"\nstatus: {t['status'].value_counts().to_dict()}"

@@ -196,7 +196,7 @@ MISMATCHES = ("none", "snow", "ice", "mass x1.1", "c1 x0.9")
 
 
 def tracking_table() -> pd.DataFrame:
-    """Two plans x MISMATCHES x two controllers; fig3 on ice is out of reach (tvlqr not driven)."""
+    """Two plans x MISMATCHES x two controllers, every cell driven; fig3 on ice is not plannable."""
     rows = []
     for name in ("fig3", "fig4"):
         for k, perturbation in enumerate(MISMATCHES):
@@ -204,36 +204,40 @@ def tracking_table() -> pd.DataFrame:
                 out = name == "fig3" and perturbation == "ice"
                 rows.append({"plan_run_id": name, "plan_experiment": name, "plan_surface": "asphalt_dry",
                              "perturbation": perturbation, "controller": controller, "noisy": False,
-                             "status": "unreachable" if out else "completed", "sample_period": 0.05,
+                             "status": "completed", "sample_period": 0.05, "plannable": not out,
                              "run_id": f"{name}-{perturbation}-{controller}",
-                             "position_error": np.nan if out and c else 10.0 ** -(k + 3 * c)})  # fmt: skip
+                             "position_error": 3.0 if out else 10.0 ** -(k + 3 * c)})  # fmt: skip
     return pd.DataFrame(rows)
 
 
-def test_the_tracking_overview_writes_one_number_per_cell(tmp_path, monkeypatch):
+def test_the_tracking_overview_writes_one_number_per_cell_over_the_plannable_cells(tmp_path, monkeypatch):
     import slipplan.figures.tracking as tracking
 
     kept = drawn_figure(monkeypatch, tracking)
     table = tracking_table()
     median, maximum = tracking.overview_grids(table)
     assert list(median.columns) == ["none", "other surface", "mass", "c1"]
-    assert median.loc["tvlqr", "other surface"] == np.median([1e-4, 1e-4, 1e-5])  # fig3 on ice not driven
+    assert median.loc["tvlqr", "other surface"] == np.median([1e-4, 1e-4, 1e-5])  # fig3 on ice: not plannable
+    assert maximum.loc["open_loop", "other surface"] == 1e-1
     tracking.tracking_figure(table, tmp_path / "tracking")
     for axes in kept[0].axes[:2]:
         assert len(axes.texts) == len(CONTROLLERS_SHOWN) * 4
+    words = " ".join(t.get_text() for t in shown_texts(kept[0])).split()
+    assert "1 of 10 (plan, mismatch) cells are not plannable" in " ".join(words)
     assert_no_legend_covers_an_axes(kept[0]) if legends(kept[0]) else None
 
 
-def test_the_tracking_detail_hatches_the_cells_not_driven_and_says_why(tmp_path, monkeypatch):
+def test_the_tracking_detail_shows_every_cell_and_frames_the_plannable_ones(tmp_path, monkeypatch):
     import slipplan.figures.tracking as tracking
 
     kept = drawn_figure(monkeypatch, tracking)
     tracking.tracking_detail_figure(tracking_table(), tmp_path / "tracking_detail")
-    open_loop, tvlqr = kept[0].axes[:2]
-    assert [p.get_hatch() for p in tvlqr.patches if p.get_hatch()] == ["///"]
-    assert not [p for p in open_loop.patches if p.get_hatch()]  # driven: framed instead
+    for axes in kept[0].axes[:2]:
+        assert len(axes.texts) == 2 * len(MISMATCHES)  # every cell driven, out of reach too
+        frames = [p for p in axes.patches if not p.get_fill() and p.get_linewidth() > 0]
+        assert len(frames) == 2 * len(MISMATCHES) - 1 and not [p for p in axes.patches if p.get_hatch()]
     entries = [t.get_text() for legend in legends(kept[0]) for t in legend.get_texts()]
-    assert tracking.NOT_DRIVEN in entries and "target unreachable" in tracking.NOT_DRIVEN
+    assert tracking.PLANNABLE_FRAME in entries and "robust planner" in tracking.PLANNABLE_FRAME
     assert_no_legend_covers_an_axes(kept[0])
 
 
@@ -258,7 +262,7 @@ def test_tracking_paths_draws_one_titled_row_per_comma_separated_case_and_names_
     assert len(fig.axes) == 8
     texts = [t.get_text() for t in shown_texts(fig)]
     assert any("mass x1.1: feedback corrects the mismatch" in t for t in texts)
-    assert any("ice: target out of reach" in t for t in texts)
+    assert any("ice: target out of reach on the true model (not plannable)" in t for t in texts)
     assert any("right wheel" in t for t in texts) and any("left wheel" in t for t in texts)
     assert not any("wheel 1" in t or "wheel 2" in t for t in texts)
     assert_no_legend_covers_an_axes(fig)

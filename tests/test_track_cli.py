@@ -159,6 +159,9 @@ ODD = [
     ("plan=fig3 output_root=", 2),
     ("plan=fig3 output_root=null", 2),
     ("plan=fig3 output_root=[a]", 2),
+    ("plan=fig3 plannable_cache=", 2),
+    ("plan=fig3 plannable_cache=[a]", 2),
+    ("plan=fig3 plannable_cache=a_file/x", 1),  # cannot be created
     ("plan=fig3 foo=1", 2),
     ("plan=fig3 +foo=1", 2),
     ("plan=fig3 ~plan", 2),
@@ -195,7 +198,9 @@ def test_an_odd_command_line_ends_in_one_line_and_exit_2_for_config_or_1_for_io(
     assert exit_.value.code == code, err
     assert err.startswith("slipplan-track: ") and err.count("\n") == 1 and "Traceback" not in err
     if code == 1:
-        assert err.startswith(("slipplan-track: output_root: ", "slipplan-track: --out: "))
+        assert err.startswith(
+            ("slipplan-track: output_root: ", "slipplan-track: --out: ", "slipplan-track: plannable_cache: ")
+        )
 
 
 @pytest.mark.e2e

@@ -239,15 +239,15 @@ def test_the_matrix_applies_each_mismatch_alone_and_skips_the_plans_own_surface(
     )
 
 
-def test_an_unreachable_cell_is_flagged_by_its_status_not_counted_as_a_failure():
+def test_an_unreachable_cell_is_flagged_by_its_columns_and_driven_with_the_loops_own_status():
     ref = reference("table3_2a")  # 5 m in 2 s: out of reach on ice
     factories = {"open_loop": lambda: CONTROLLERS["open_loop"].Controller(ref)}
-    rows, _ = cell_rows(ref, Mismatch(surface="ice"), TrackingOptions(), factories)
-    assert rows[0]["status"] == "unreachable" and not rows[0]["reachable"] and "ice" in rows[0]["message"]
-    assert not rows[0]["reference_carriable"]  # the plan asks for more than ice's friction can give
     factories["tvlqr"] = lambda: CONTROLLERS["tvlqr"].Controller(ref)
     rows, loops = cell_rows(ref, Mismatch(surface="ice"), TrackingOptions(), factories)
-    assert rows[1]["status"] == "unreachable" and np.isnan(rows[1]["position_error"]) and loops[1][1] is None
+    assert [r["status"] for r in rows] == ["completed", "completed"] and all(loop for _, loop in loops)
+    assert not any(r["reachable"] or r["plannable"] for r in rows)
+    assert np.isfinite(rows[1]["position_error"]) and rows[0]["plannable_status"] == "infeasible"
+    assert not rows[0]["reference_carriable"]  # the plan asks for more than ice's friction can give
     rows, _ = cell_rows(ref, Mismatch(mass_factor=1.1), TrackingOptions(), factories)
     assert [r["status"] for r in rows] == ["completed", "completed"] and rows[0]["reachable"]
 

@@ -1,11 +1,13 @@
 """The mismatch matrix: each plan driven in closed loop by every controller on every true model.
 
 A *cell* is (plan, mismatch, noise seed); every controller of the matrix drives it from the same
-sampled reference.  :func:`cell_rows` returns one row per controller with the terminal errors,
-the tracking errors, the integrals, saturation, the controller's wall time per sample and the count
-of its own simulations that failed (``failures``), the reachability flags and, beside each, the
-cell's open-loop terminal error.  The applied torques
-of each closed loop are returned too, so that every run can be replayed open loop.
+sampled reference, out of reach or not.  :func:`cell_rows` returns one row per controller with the
+terminal errors, the tracking errors, the integrals, the torques (peak, limit, saturation), the
+controller's wall time per sample and the count of its own simulations that failed
+(``failures``), the cell's reachability (``reachable``: the friction bound; ``plannable``: the
+robust planner gets there within the torque limit, :mod:`slipplan.analysis.plannable`) and, beside
+each, the cell's open-loop terminal error.  The applied torques of each closed loop are returned
+too, so that every run can be replayed open loop.
 :func:`track_plan` drives every cell of the matrix (:mod:`slipplan.analysis.mismatch_matrix`)
 on one stored plan, and :func:`trajectory_frame` gives each closed loop's samples as a table.
 """
@@ -19,9 +21,10 @@ import numpy as np
 import pandas as pd
 
 from slipplan.analysis.mismatch_matrix import mismatches, noise_options
+from slipplan.analysis.plannable import Memo
 from slipplan.model.dynamics import output
+from slipplan.planning.problem import PlannerOptions
 from slipplan.planning.reachability import max_acceleration, out_of_reach
-from slipplan.simulation.augmented import INTEGRAL_NAMES
 from slipplan.tracking.controllers import CONTROLLERS
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
@@ -30,27 +33,7 @@ from slipplan.tracking.truth import Mismatch, true_model
 
 log = logging.getLogger("slipplan.tracking")
 
-#: The matrix's own status of a cell whose target the true surface cannot reach in time T; there
-#: only the baseline (the plan, open loop) is driven, and the other controllers' figures are NaN.
-UNREACHABLE = "unreachable"
 BASELINE = "open_loop"
-NOT_RUN = dict.fromkeys(
-    (
-        "position_error",
-        "heading_error",
-        "tracking_rms",
-        "tracking_max",
-        *INTEGRAL_NAMES,
-        "peak_torque",
-        "torque_limit",
-        "saturated_s",
-        "saturated_share",
-        "step_wall_median_ms",
-        "step_wall_p95_ms",
-        "step_wall_max_ms",
-    ),
-    np.nan,
-)
 
 
 def peak_acceleration(reference: SampledReference) -> float:
@@ -97,12 +80,18 @@ def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray) -> dict
     }
 
 
-def cell_rows(reference: SampledReference, mismatch: Mismatch, options: TrackingOptions, factories: dict):
-    """The rows of one cell (one per controller) and the applied torques of each closed loop."""
+def cell_rows(
+    reference: SampledReference, mismatch: Mismatch, options: TrackingOptions, factories: dict, plannable=None
+):
+    """The rows of one cell (one per controller, each driven) and the applied torques of each closed
+    loop.  ``plannable``: the cell's plannable columns (:meth:`slipplan.analysis.plannable.Memo.columns`);
+    None: planned here, with the default planner options on the reference's integrator options."""
     problem = reference.problem
     plant = true_model(problem.model, mismatch)
     p = plant.pack()
-    unreachable = out_of_reach(plant, problem.x0, problem.target, problem.basis.horizon)
+    if plannable is None:
+        robust = PlannerOptions(simulation=reference.options)
+        plannable = Memo().columns(problem, robust, mismatch)
     cell = {
         "perturbation": mismatch.label(),
         "truth_surface": mismatch.surface or problem.model.surface.name,
@@ -112,30 +101,25 @@ def cell_rows(reference: SampledReference, mismatch: Mismatch, options: Tracking
         "contact_speed_eps": plant.contact_speed_eps,
         "noisy": options.noisy,
         "seed": options.seed if options.noisy else -1,
-        "reachable": not unreachable,
+        "reachable": not out_of_reach(plant, problem.x0, problem.target, problem.basis.horizon),
+        **plannable,
         "reference_peak_acceleration": peak_acceleration(reference),
         "true_max_acceleration": max_acceleration(plant),
     }
     cell["reference_carriable"] = cell["reference_peak_acceleration"] <= cell["true_max_acceleration"]
     rows, torques = [], []
     for name, factory in factories.items():
-        if unreachable and name != BASELINE:  # no controller can get there: only the plan is driven
-            not_run = {"status": UNREACHABLE, **NOT_RUN, "controller_failures": 0, "message": unreachable}
-            rows.append({**cell, "controller": name, **not_run})
-            torques.append((name, None))
-            continue
         controller = factory()
         failed = getattr(controller, "failures", 0)  # a stateless controller serves several loops
         loop = closed_loop(reference, controller, plant, options)
-        status = UNREACHABLE if unreachable and loop.status.name == "completed" else loop.status.name
         rows.append(
             {
                 **cell,
                 "controller": name,
-                "status": status,
+                "status": loop.status.name,
                 **loop_metrics(reference, loop, p),
                 "controller_failures": int(getattr(controller, "failures", 0) - failed),
-                "message": unreachable or loop.message,
+                "message": loop.message,
             }
         )
         torques.append((name, loop))
@@ -145,12 +129,17 @@ def cell_rows(reference: SampledReference, mismatch: Mismatch, options: Tracking
     return rows, torques
 
 
-def track_plan(spec, lam: np.ndarray, summary, matrix, options: TrackingOptions, settings: dict, cells=None):
+def track_plan(
+    spec, lam: np.ndarray, summary, matrix, options: TrackingOptions, settings: dict, cells=None, memo=None
+):
     """The rows and trajectories of every cell of ``matrix`` on one stored plan.
 
     ``spec``, ``lam`` and ``summary`` are the stored run's spec, plan and summary row; ``cells``
-    (a list of (mismatch, options)), if given, replaces the matrix's cells.
+    (a list of (mismatch, options)), if given, replaces the matrix's cells; ``memo`` (a
+    :class:`~slipplan.analysis.plannable.Memo`, by default one of its own) plans each mismatch's
+    plannability once.
     """
+    memo = Memo() if memo is None else memo
     reference = sample_plan(
         spec.problem,
         lam,
@@ -173,15 +162,15 @@ def track_plan(spec, lam: np.ndarray, summary, matrix, options: TrackingOptions,
         (m, o) for m in mismatches(matrix, summary["surface"]) for o in noise_options(matrix, options)
     ]
     for mismatch, opts in grid:
-        cell, loops = cell_rows(reference, mismatch, opts, factories)
+        plannable = memo.columns(spec.problem, spec.options, mismatch)
+        cell, loops = cell_rows(reference, mismatch, opts, factories, plannable)
         for row, (name, loop) in zip(cell, loops, strict=True):
             row.update(plan_cols)
             row["run_id"] = f"{summary['run_id']}|{row['perturbation']}|{row['seed']}|{name}"
             rows.append(row)
-            if loop is not None:  # None: a controller not driven on an unreachable cell
-                frames.append(
-                    trajectory_frame(row["run_id"], reference, loop, spec.problem.model.robot.half_axle)
-                )
+            frames.append(
+                trajectory_frame(row["run_id"], reference, loop, spec.problem.model.robot.half_axle)
+            )
         log.info(
             "%s, %s, %s: %s",
             summary["experiment"],

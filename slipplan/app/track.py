@@ -100,15 +100,18 @@ def _plan_or_exit(value):
 def _one(spec: TrackSpec) -> None:
     from slipplan.analysis.tracking import track_plan
     from slipplan.app.store import provenance
+    from slipplan.app.track_matrix import plannability
     from slipplan.app.tracking_store import write_tracking
 
     run_dir, stored = _plan_or_exit(spec.resolved["plan"])
     out = Path(spec.output_root) / spec.loop_id(stored[2]["run_id"])
     _writable_or_exit(out, "output_root")
+    _cache_writable_or_exit(spec)
     names = ["open_loop", spec.controller] if spec.controller != "open_loop" else ["open_loop"]
+    cells = [(spec.mismatch, spec.options)]
     try:
         rows, frames = track_plan(
-            *stored, None, spec.options, spec.settings_of(names), cells=[(spec.mismatch, spec.options)]
+            *stored, None, spec.options, spec.settings_of(names), cells, plannability(spec.plannable_cache)
         )
     except ConfigError as err:  # a value that does not fit the plan (a sample period that does not divide T)
         _exit_config(err)
@@ -129,7 +132,7 @@ def _one(spec: TrackSpec) -> None:
 
 def _matrix(args) -> None:
     from slipplan.app.store import provenance
-    from slipplan.app.track_matrix import chunk_cells, track_block
+    from slipplan.app.track_matrix import chunk_cells, plannability, track_block
     from slipplan.app.tracking_store import write_tracking
 
     spec = _spec_or_exit(args.set)
@@ -142,8 +145,10 @@ def _matrix(args) -> None:
         _exit_config(f"--chunk {args.chunk}: the matrix has fewer (plan, cell) pairs than {args.chunks}")
     out = Path(args.out)
     _writable_or_exit(out, "--out")
+    _cache_writable_or_exit(spec)
+    settings, memo = spec.settings_of(matrix.controllers), plannability(spec.plannable_cache)
     try:  # chunk k of n: the k-th contiguous block of the (plan, cell) list (slipplan.app.track_matrix)
-        rows, frames = track_block(loaded, mine, matrix, spec.options, spec.settings_of(matrix.controllers))
+        rows, frames = track_block(loaded, mine, matrix, spec.options, settings, memo)
     except ConfigError as err:
         _exit_config(err)
     meta = provenance({**spec.resolved, "plans": [str(stored[i][0]) for i, _ in mine]})
@@ -160,6 +165,11 @@ def _writable_or_exit(out: Path, key: str) -> None:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         _exit(f"{key}: cannot create {out}: {err.strerror or err}", IO_ERROR_EXIT)
+
+
+def _cache_writable_or_exit(spec: TrackSpec) -> None:
+    if spec.plannable_cache is not None:
+        _writable_or_exit(Path(spec.plannable_cache), "plannable_cache")
 
 
 def _composed_or_exit(overrides: list[str]):

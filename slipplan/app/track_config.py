@@ -28,7 +28,7 @@ from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.truth import Mismatch
 from slipplan.validation import require
 
-TOP_KEYS = ("plan", "output_root", "tracking", "truth", "controller", "matrix")
+TOP_KEYS = ("plan", "output_root", "plannable_cache", "tracking", "truth", "controller", "matrix")
 MATRIX_KEYS = tuple(f.name for f in fields(Matrix))
 #: The sections that decide a closed loop's numbers (with its plan): their hash keys its directory.
 LOOP_SECTIONS = ("tracking", "truth", "controller")
@@ -64,6 +64,7 @@ class TrackSpec:
     mismatch: Mismatch
     output_root: str
     resolved: dict
+    plannable_cache: str | None = None  # the directory of the cells' robust runs (None: kept in memory)
 
     def settings_of(self, names) -> dict:
         """Each named controller's default settings, this spec's own for its controller."""
@@ -118,7 +119,13 @@ def to_track_spec(cfg) -> TrackSpec:
     matrix_of(d)  # the matrix section is checked too, so that a typo there fails here
     out = d["output_root"]
     require(isinstance(out, str) and out.strip() != "", "output_root", f"must be a directory, got {out!r}")
-    return TrackSpec(str(d["plan"]), name, settings, options, mismatch, out, d)
+    cache = d["plannable_cache"]
+    require(
+        cache is None or (isinstance(cache, str) and cache.strip() != ""),
+        "plannable_cache",
+        f"must be a directory or null, got {cache!r}",
+    )
+    return TrackSpec(str(d["plan"]), name, settings, options, mismatch, out, d, cache)
 
 
 def matrix_of(d: dict) -> Matrix:

@@ -41,17 +41,31 @@ def chunk_cells(surfaces: list[str], matrix: Matrix, options: TrackingOptions, c
     return list(by_plan.items())
 
 
-def track_block(plans: list, block: list, matrix: Matrix, options: TrackingOptions, settings: dict):
+def track_block(
+    plans: list, block: list, matrix: Matrix, options: TrackingOptions, settings: dict, memo=None
+):
     """The rows and trajectories of a chunk's ``block`` (:func:`chunk_cells`) of the matrix on ``plans``
-    (each a stored (spec, lambda, summary row), in the matrix's plan order)."""
+    (each a stored (spec, lambda, summary row), in the matrix's plan order); ``memo``
+    (:func:`plannability`, by default one in memory) plans each cell's plannability once."""
+    from slipplan.analysis.plannable import Memo
     from slipplan.analysis.tracking import track_plan
 
+    memo = Memo() if memo is None else memo
     rows, frames = [], []
     for i, cells in block:
-        r, f = track_plan(*plans[i], matrix, options, settings, cells=cells)
+        r, f = track_plan(*plans[i], matrix, options, settings, cells=cells, memo=memo)
         rows += r
         frames += f
     return rows, frames
+
+
+def plannability(cache: str | None):
+    """A :class:`~slipplan.analysis.plannable.Memo` on the directory ``cache``
+    (:class:`~slipplan.app.plannable_store.DiskStore`; None: in memory)."""
+    from slipplan.analysis.plannable import Memo
+    from slipplan.app.plannable_store import DiskStore
+
+    return Memo(None if cache is None else DiskStore(cache))
 
 
 def matrix_chunks(tracking, surfaces: dict[str, str], case: str | None, chunks: int) -> int:

@@ -1,6 +1,10 @@
-"""The closed-loop tracking figures: the mismatch matrix at a glance (controllers x mismatch groups)
-and in detail (one heat map per controller); the paths of chosen cases are in
-:mod:`slipplan.figures.tracking_paths`.
+"""The closed-loop tracking figures: the mismatch matrix at a glance (controllers x mismatch groups,
+over the plannable cells) and in detail (one heat map per controller, every cell, the plannable ones
+framed); the paths of chosen cases are in :mod:`slipplan.figures.tracking_paths`.
+
+A cell is *plannable* where the robust planner reaches its target on the true model within the
+torque limit (the ``plannable`` column, :mod:`slipplan.analysis.plannable`): there a plan exists,
+and a controller's miss is its own.
 
 The controllers, their order and their labels are the registry's
 (:mod:`slipplan.tracking.controllers`); a controller's colour is its place there.
@@ -14,7 +18,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.colors import LogNorm
 
-from slipplan.analysis.tracking import BASELINE, UNREACHABLE
+from slipplan.analysis.tracking import BASELINE
 from slipplan.figures.robustness import _heatmap
 from slipplan.figures.style import caption, figure_legend, new_figure, pretty, save
 from slipplan.model.surfaces import SURFACES
@@ -75,6 +79,13 @@ def _clean(table: pd.DataFrame) -> pd.DataFrame:
     return clean.assign(plan=clean["plan_experiment"] + " (" + clean["plan_surface"] + ")")
 
 
+def plannable(table: pd.DataFrame) -> pd.Series:
+    """The rows of plannable cells (all rows of a table without the column)."""
+    if "plannable" not in table:
+        return pd.Series(True, index=table.index)
+    return table["plannable"].fillna(False).astype(bool)
+
+
 def matrix_grids(table: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """controller -> plan x perturbation grid of the noise-free terminal position error [m]."""
     clean = _clean(table)
@@ -89,36 +100,39 @@ def matrix_grids(table: pd.DataFrame) -> dict[str, pd.DataFrame]:
     return grids
 
 
-NOT_DRIVEN = "not driven: target unreachable on the true surface in T"
-UNREACHABLE_FRAME = "target unreachable in T (the plan, open loop, still driven)"
+NO_PLANNABLE = "no plannable cell in the group"
+PLANNABLE_FRAME = "plannable: the robust planner reaches the target on the true model within the torque limit"
 HATCH = dict(fill=False, hatch="///", edgecolor="0.55", linewidth=0.0)
 OWN = "the plan's own surface: its cell is the column 'none'"
 OWN_SURFACE = dict(facecolor="0.88", edgecolor="none")
+FRAME = dict(fill=False, edgecolor="k", linewidth=1.2)
 
 
 def overview_grids(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(median, maximum) noise-free terminal position error [m]: controller x mismatch group, over the
-    plans and the mismatches of the group that the controller drove (NaN: it drove none)."""
+    plannable cells of the group (NaN: it has none)."""
     clean = _clean(table)
-    groups = clean["perturbation"].map(mismatch_group)
     mismatches = sorted(dict.fromkeys(clean["perturbation"]), key=mismatch_order)
     order = list(dict.fromkeys(map(mismatch_group, mismatches)))
     controllers = in_order(clean["controller"])
-    by = clean.assign(group=groups).groupby(["controller", "group"])["position_error"]
+    clean = clean[plannable(clean)]
+    by = clean.assign(group=clean["perturbation"].map(mismatch_group)).groupby(["controller", "group"])
     return tuple(
-        getattr(by, how)().unstack().reindex(index=controllers, columns=order).rename(index=label)
+        getattr(by["position_error"], how)()
+        .unstack()
+        .reindex(index=controllers, columns=order)
+        .rename(index=label)
         for how in ("median", "max")
     )
 
 
-def _mark_missing(axis, grid: pd.DataFrame, unreachable: set | None = None) -> None:
-    """Hatch the NaN cells that are out of reach (all NaN cells if ``unreachable`` is None); grey the
-    others (the plan's own surface: its cell is the column 'none')."""
+def _mark_missing(axis, grid: pd.DataFrame, own: bool) -> None:
+    """Grey the NaN cells (``own``: the plan's own surface, its cell is the column 'none'), else hatch
+    them (a group without a plannable cell)."""
     from matplotlib.patches import Rectangle
 
     for i, j in zip(*np.nonzero(~np.isfinite(grid.to_numpy(dtype=float))), strict=True):
-        out = unreachable is None or (grid.index[i], grid.columns[j]) in unreachable
-        axis.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, **(HATCH if out else OWN_SURFACE)))
+        axis.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, **(OWN_SURFACE if own else HATCH)))
 
 
 def _norm(grids) -> LogNorm:
@@ -130,19 +144,18 @@ def _norm(grids) -> LogNorm:
 def _legend_patches(detail: bool):
     from matplotlib.patches import Patch
 
-    patches = [Patch(label=NOT_DRIVEN, **HATCH)]
     if detail:
-        patches += [Patch(fill=False, edgecolor="tab:red", linewidth=1.2, label=UNREACHABLE_FRAME)]
-        patches += [Patch(label=OWN, **OWN_SURFACE)]
-    return patches
+        return [Patch(label=PLANNABLE_FRAME, **FRAME), Patch(label=OWN, **OWN_SURFACE)]
+    return [Patch(label=NO_PLANNABLE, **HATCH)]
 
 
-def _not_driven_note(table: pd.DataFrame) -> str:
-    clean = _clean(table)
-    feedback = clean[clean["controller"] != BASELINE]
-    cells = feedback.drop_duplicates(["plan", "perturbation"])
-    missing = int((cells["status"] == UNREACHABLE).sum())
-    return f"{missing} of {len(cells)} (plan, mismatch) cells are out of reach: only the plan is driven there"
+def _unplannable_note(table: pd.DataFrame) -> str:
+    cells = _clean(table).drop_duplicates(["plan", "perturbation"])
+    missing = int((~plannable(cells)).sum())
+    return (
+        f"{missing} of {len(cells)} (plan, mismatch) cells are not plannable on the true model within the "
+        "torque limit: left out here, shown in tracking_detail"
+    )
 
 
 def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
@@ -154,7 +167,7 @@ def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
     norm = _norm(grids)
     for axis, grid, title in zip(ax, grids, ("(a) median", "(b) maximum"), strict=True):
         image = _heatmap(axis, grid, norm, f"{title} terminal position error [m]")
-        _mark_missing(axis, grid)
+        _mark_missing(axis, grid, own=False)
         axis.set_xticks(range(grid.shape[1]), [pretty(g) for g in grid.columns], rotation=30, ha="right")
     fig.colorbar(image, ax=ax, label="[m] (log scale)", fraction=0.03)
     if any(g.isna().to_numpy().any() for g in grids):
@@ -163,42 +176,42 @@ def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
         fig,
         f"Each paper plan driven in closed loop (Ts = {table['sample_period'].iloc[0] * 1e3:g} ms, no noise) "
         "on a true model with one mismatch; a cell pools the plans and the mismatch values of its group "
-        f"that the controller drove. {_not_driven_note(table)}. Per plan: tracking_detail.",
+        f"that are plannable. {_unplannable_note(table)}.",
     )
     return save(fig, out_stem)
 
 
 def tracking_detail_figure(table: pd.DataFrame, out_stem) -> list[str]:
-    """One panel per controller: plan x mismatch, the noise-free terminal position error (log colour)."""
+    """One panel per controller: plan x mismatch, the noise-free terminal position error (log colour),
+    the plannable cells framed."""
     grids = matrix_grids(table)
     fig, ax = new_figure(len(grids), 1, width=13, height=4.4 * len(grids) + 0.8)
     fig.subplots_adjust(left=0.2, right=0.9, top=1 - 0.5 / fig.get_figheight(), bottom=0.06, hspace=0.55)
     norm = _norm(grids.values())
-    unreachable = _clean(table)
-    unreachable = unreachable[unreachable["status"] == UNREACHABLE]
+    clean = _clean(table)
+    framed = clean[plannable(clean)].drop_duplicates(["plan", "perturbation"])
     for axis, (name, grid) in zip(ax, grids.items(), strict=True):
         image = _heatmap(axis, grid, norm, f"{label(name)}: terminal position error [m], no noise")
-        marked = unreachable[unreachable["controller"] == name]
-        _mark_missing(axis, grid, set(zip(marked["plan"], marked["perturbation"], strict=True)))
-        cells = zip(marked["plan"], marked["perturbation"], marked["position_error"], strict=True)
-        for plan, pert, error in cells:
-            if np.isfinite(error):  # driven although out of reach: framed
-                axis.add_patch(_cross(grid.index.get_loc(plan), grid.columns.get_loc(pert)))
+        _mark_missing(axis, grid, own=True)
+        for plan, pert in zip(framed["plan"], framed["perturbation"], strict=True):
+            if plan in grid.index and pert in grid.columns:
+                axis.add_patch(_frame(grid.index.get_loc(plan), grid.columns.get_loc(pert)))
     fig.colorbar(image, ax=ax, label="terminal position error [m] (log scale)", fraction=0.025)
-    figure_legend(fig, _legend_patches(True), top=1.0, ncol=3)
+    figure_legend(fig, _legend_patches(True), top=1.0, ncol=2)
     caption(
         fig,
         f"Each paper plan driven in closed loop (Ts = {table['sample_period'].iloc[0] * 1e3:g} ms) on a true "
-        "model with one mismatch; hatched: not driven, the true surface cannot reach the target in T "
-        "(friction bound); framed red: such a cell driven by the plan open loop.",
+        "model with one mismatch, by every controller on every cell; framed: plannable (the robust planner "
+        "reaches the target on the true model within the torque limit); unframed: no plan gets there, "
+        "the figure is how close the controller ends.",
     )
     return save(fig, out_stem)
 
 
-def _cross(i: int, j: int):
+def _frame(i: int, j: int):
     from matplotlib.patches import Rectangle
 
-    return Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="tab:red", linewidth=1.2)
+    return Rectangle((j - 0.5, i - 0.5), 1, 1, **FRAME)
 
 
 def paths_figure(

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from slipplan.analysis.tracking import BASELINE, UNREACHABLE
+from slipplan.analysis.tracking import BASELINE
 from slipplan.figures.style import WHEEL_NAMES, caption, legend_right, new_figure, save, short
 from slipplan.figures.tracking import controller_style
 from slipplan.tracking.controllers import in_order, label
@@ -38,17 +38,17 @@ def case_rows(table: pd.DataFrame, experiment: str, perturbation: str) -> pd.Dat
 
 
 def verdict(cell: pd.DataFrame) -> str:
-    """What the case shows, from its terminal errors: feedback works, every controller misses, or the
-    target is out of reach."""
+    """What the case shows, from its terminal errors: feedback works, every controller misses, or no
+    plan gets there (not plannable) and how close the best controller ends."""
     open_loop = cell.loc[cell["controller"] == BASELINE, "position_error"]
     feedback = cell[(cell["controller"] != BASELINE) & np.isfinite(cell["position_error"])]
     opened = f"open loop {short(float(open_loop.iloc[0]))} m" if len(open_loop) else "no open loop"
-    if (cell["status"] == UNREACHABLE).any() and feedback.empty:
-        return f"target out of reach on the true surface: only the plan is driven ({opened})"
     if feedback.empty:
         return f"no feedback controller driven ({opened})"
     best = feedback.loc[feedback["position_error"].idxmin()]
     ends = f"best {label(best['controller'])} {short(float(best['position_error']))} m"
+    if "plannable" in cell and not cell["plannable"].fillna(False).astype(bool).all():
+        return f"target out of reach on the true model (not plannable): {ends}, {opened}"
     if len(open_loop) and best["position_error"] < WORKS * float(open_loop.iloc[0]):
         return f"feedback corrects the mismatch: {ends}, {opened}"
     return f"every controller misses: {ends}, {opened}"
@@ -57,7 +57,7 @@ def verdict(cell: pd.DataFrame) -> str:
 def _draw_case(ax, cell: pd.DataFrame, trajectories: pd.DataFrame) -> None:
     for k, row in enumerate(cell.itertuples()):
         run = trajectories[trajectories["run_id"] == row.run_id]
-        if run.empty:  # not driven (out of reach)
+        if run.empty:  # not in the trajectories (a table of an older version)
             continue
         style, name = controller_style(row.controller), label(row.controller)
         if k == 0:
