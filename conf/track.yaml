@@ -8,7 +8,7 @@
 #   slipplan-track --cfg
 defaults:
   - track_schema
-  - controller: nmpc
+  - controller: learning
   - _self_
 
 plan: ???  # a stored run directory: results/runs/<run_id> (its config.yaml and summary.parquet)

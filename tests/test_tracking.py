@@ -241,10 +241,10 @@ def test_the_matrix_applies_each_mismatch_alone_and_skips_the_plans_own_surface(
 
 def test_an_unreachable_cell_is_flagged_by_its_columns_and_driven_with_the_loops_own_status():
     ref = reference("table3_2a")  # 5 m in 2 s: out of reach on ice
-    factories = {"open_loop": lambda: CONTROLLERS["open_loop"].Controller(ref)}
-    factories["tvlqr"] = lambda: CONTROLLERS["tvlqr"].Controller(ref)
+    factories = {"open_loop": lambda _ref: CONTROLLERS["open_loop"].Controller(ref)}
+    factories["tvlqr"] = lambda _ref: CONTROLLERS["tvlqr"].Controller(ref)
     rows, loops = cell_rows(ref, Mismatch(surface="ice"), TrackingOptions(), factories)
-    assert [r["status"] for r in rows] == ["completed", "completed"] and all(loop for _, loop in loops)
+    assert [r["status"] for r in rows] == ["completed", "completed"] and all(loop for _, _, loop, _ in loops)
     assert not any(r["reachable"] or r["plannable"] for r in rows)
     assert np.isfinite(rows[1]["position_error"]) and rows[0]["plannable_status"] == "infeasible"
     assert not rows[0]["reference_carriable"]  # the plan asks for more than ice's friction can give
@@ -436,7 +436,7 @@ def test_a_new_controller_is_one_module_and_one_registry_line(tmp_path, monkeypa
         track_main(["plan=results/runs/none", "controller=dummy", "controller.r=0.5"])
     assert "controller.r: must be a finite number in [1, 2], got 0.5" in capsys.readouterr().err
     matrix = matrix_of(spec.resolved)
-    assert matrix.controllers == ("open_loop", "tvlqr", "nmpc", "adaptive_nmpc", "backstepping", "dummy")
+    assert matrix.controllers == ("learning", "open_loop", "tvlqr", "nmpc", "adaptive_nmpc", "backstepping", "dummy")
 
     axes = dict(surfaces=(), mass_factor=(1.1,), lateral_attenuation=(), c1_factor=(), contact_speed_eps=())
     small = dataclasses.replace(matrix, controllers=("open_loop", "dummy"), seeds=(), **axes)

@@ -14,6 +14,8 @@ on one stored plan, and :func:`trajectory_frame` gives each closed loop's sample
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import logging
 import math
 
@@ -29,6 +31,7 @@ from slipplan.tracking.controllers import CONTROLLERS
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.reference import SampledReference, held_error, sample_plan
+from slipplan.tracking.trials import trial_loops
 from slipplan.tracking.truth import Mismatch, true_model
 
 log = logging.getLogger("slipplan.tracking")
@@ -43,15 +46,16 @@ def peak_acceleration(reference: SampledReference) -> float:
 
 
 def build_controllers(reference: SampledReference, settings: dict) -> dict:
-    """name -> a factory of a controller on ``reference``: a stateless one (and its gains) is built once."""
+    """name -> factory(reference) of a controller: a stateless one (and its gains) on ``reference`` is
+    built once; a stateful one afresh for each closed loop, on the reference it is given (a trial's)."""
     factories = {}
     for name, chosen in settings.items():
         module = CONTROLLERS[name]
         if module.STATELESS:
             built = module.Controller(reference, chosen)
-            factories[name] = lambda built=built: built
+            factories[name] = lambda _reference, built=built: built
         else:
-            factories[name] = lambda module=module, chosen=chosen: module.Controller(reference, chosen)
+            factories[name] = lambda on, module=module, chosen=chosen: module.Controller(on, chosen)
     return factories
 
 
@@ -109,21 +113,25 @@ def cell_rows(
     cell["reference_carriable"] = cell["reference_peak_acceleration"] <= cell["true_max_acceleration"]
     rows, torques = [], []
     for name, factory in factories.items():
-        controller = factory()
-        failed = getattr(controller, "failures", 0)  # a stateless controller serves several loops
-        loop = closed_loop(reference, controller, plant, options)
-        rows.append(
-            {
-                **cell,
-                "controller": name,
-                "status": loop.status.name,
-                **loop_metrics(reference, loop, p),
-                "controller_failures": int(getattr(controller, "failures", 0) - failed),
-                "message": loop.message,
-            }
-        )
-        torques.append((name, loop))
-    open_loop = next((r["position_error"] for r in rows if r["controller"] == BASELINE), np.nan)
+        for trial, (trial_reference, controller, loop) in enumerate(
+            _driven(name, factory, reference, plant, options)
+        ):
+            rows.append(
+                {
+                    **cell,
+                    "controller": name,
+                    "trial": trial + 1,
+                    "status": loop.status.name,
+                    **loop_metrics(trial_reference, loop, p),
+                    "controller_failures": int(getattr(controller, "failures", 0)),
+                    **learned_columns(controller, reference.sample_period),
+                    "message": loop.message,
+                }
+            )
+            torques.append((name, trial_reference, loop, controller))
+    open_loop = next(
+        (r["position_error"] for r in rows if r["controller"] == BASELINE and r["trial"] == 1), np.nan
+    )
     for row in rows:
         row["open_loop_position_error"] = open_loop
     return rows, torques
@@ -164,13 +172,13 @@ def track_plan(
     for mismatch, opts in grid:
         plannable = memo.columns(spec.problem, spec.options, mismatch)
         cell, loops = cell_rows(reference, mismatch, opts, factories, plannable)
-        for row, (name, loop) in zip(cell, loops, strict=True):
+        for row, (name, trial_reference, loop, controller) in zip(cell, loops, strict=True):
             row.update(plan_cols)
-            row["run_id"] = f"{summary['run_id']}|{row['perturbation']}|{row['seed']}|{name}"
+            trial = f"|trial {row['trial']}" if row["trial"] > 1 else ""
+            row["run_id"] = f"{summary['run_id']}|{row['perturbation']}|{row['seed']}|{name}{trial}"
             rows.append(row)
-            frames.append(
-                trajectory_frame(row["run_id"], reference, loop, spec.problem.model.robot.half_axle)
-            )
+            frame = trajectory_frame(row["run_id"], trial_reference, loop, spec.problem.model.robot.half_axle)
+            frames.append(frame.assign(**estimate_columns(controller, loop.t.size)))
         log.info(
             "%s, %s, %s: %s",
             summary["experiment"],
@@ -187,6 +195,45 @@ def _plan_columns(summary) -> dict:
         "plan_experiment": summary["experiment"],
         "plan_surface": summary["surface"],
         "plan_final_error": float(summary["final_error"]),
+    }
+
+
+def _driven(name: str, factory, reference: SampledReference, plant, options: TrackingOptions) -> list:
+    """[(reference, controller, closed loop)] of each trial: ``tracking.trials`` of a controller that
+    learns across trials (:mod:`slipplan.tracking.trials`), one of any other."""
+    if options.trials > 1 and getattr(CONTROLLERS[name], "TRIALS", False):
+        return trial_loops(reference, factory, plant, options, PlannerOptions().tol)
+    controller = factory(reference)
+    return [(reference, controller, closed_loop(reference, controller, plant, options))]
+
+
+def learned_columns(controller, sample_period: float) -> dict:
+    """What a learning controller identified and re-planned (NaN, 0 and "" for any other controller)."""
+    estimates, replans = getattr(controller, "estimates", []), getattr(controller, "replans", [])
+    named = [k for k, e in enumerate(estimates) if e.surface is not None]
+    last = estimates[-1] if named else None
+    return {
+        "identified_surface": last.surface if last else "",
+        "identified_peak_friction": last.peak_friction if last else np.nan,
+        "identified_mass_factor": last.mass_factor if last else np.nan,
+        "identified_at_s": named[0] * sample_period if named else np.nan,
+        "replans": sum(r.accepted for r in replans),
+        "replan_log": json.dumps([dataclasses.asdict(r) for r in replans]),
+    }
+
+
+def estimate_columns(controller, n: int) -> dict:
+    """The identification's estimate at each of the n samples (the last one holds at t = T)."""
+    estimates = getattr(controller, "estimates", [])
+    if not estimates:
+        nan = np.full(n, np.nan)
+        return {"surface_estimate": pd.array([""] * n, dtype="string"), "peak_friction_estimate": nan,
+                "mass_factor_estimate": nan}  # fmt: skip
+    held = [*estimates, estimates[-1]][:n]
+    return {
+        "surface_estimate": pd.array([e.surface or "" for e in held], dtype="string"),
+        "peak_friction_estimate": np.array([e.peak_friction for e in held]),
+        "mass_factor_estimate": np.array([e.mass_factor for e in held]),
     }
 
 
