@@ -436,7 +436,15 @@ def test_a_new_controller_is_one_module_and_one_registry_line(tmp_path, monkeypa
         track_main(["plan=results/runs/none", "controller=dummy", "controller.r=0.5"])
     assert "controller.r: must be a finite number in [1, 2], got 0.5" in capsys.readouterr().err
     matrix = matrix_of(spec.resolved)
-    assert matrix.controllers == ("learning", "open_loop", "tvlqr", "nmpc", "adaptive_nmpc", "backstepping", "dummy")
+    assert matrix.controllers == (
+        "learning",
+        "open_loop",
+        "tvlqr",
+        "nmpc",
+        "adaptive_nmpc",
+        "backstepping",
+        "dummy",
+    )
 
     axes = dict(surfaces=(), mass_factor=(1.1,), lateral_attenuation=(), c1_factor=(), contact_speed_eps=())
     small = dataclasses.replace(matrix, controllers=("open_loop", "dummy"), seeds=(), **axes)
