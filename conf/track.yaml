@@ -26,3 +26,4 @@ matrix:  # each mismatch alone, on every paper plan; noise-free, then one noisy 
   position_noise: 0.01  # m
   heading_noise: 0.008726646259971648  # rad (0.5 degrees)
   seeds: [1, 2]
+  trials: 3  # trials of the learning controller on each noise-free cell (each re-planned on the last one's model)

@@ -100,6 +100,7 @@ LIMITS: dict[str, Interval] = {
     "tracking.seed": Interval(0, 2**32 - 1, integer=True),
     "tracking.delay_samples": Interval(0, 1, integer=True),
     "tracking.trials": Interval(1, 100, integer=True),  # trials of a controller that learns across them
+    "matrix.trials": Interval(1, 100, integer=True),
     "tracking.torque_limit": Interval(0.0, 1e4, lo_open=True),  # N m
     "truth.mass_factor": Interval(0.1, 10.0),
     "truth.c1_factor": Interval(0.1, 10.0),

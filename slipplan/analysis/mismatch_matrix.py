@@ -25,6 +25,7 @@ class Matrix:
     position_noise: float  # sigma of the noisy runs [m]
     heading_noise: float  # [rad]
     seeds: tuple[int, ...]  # one noisy run per seed, besides the noise-free one
+    trials: int = 1  # trials of each controller that learns across them (tracking.trials), noise-free cells
 
 
 def mismatches(matrix: Matrix, plan_surface: str) -> list[Mismatch]:
@@ -39,9 +40,11 @@ def mismatches(matrix: Matrix, plan_surface: str) -> list[Mismatch]:
 
 
 def noise_options(matrix: Matrix, base: TrackingOptions) -> list[TrackingOptions]:
-    """The noise-free options, then one noisy copy per seed."""
+    """The noise-free options with the matrix's trials, then one noisy copy per seed (one trial)."""
     noisy = [
-        replace(base, position_noise=matrix.position_noise, heading_noise=matrix.heading_noise, seed=s)
+        replace(
+            base, position_noise=matrix.position_noise, heading_noise=matrix.heading_noise, seed=s, trials=1
+        )
         for s in matrix.seeds
     ]
-    return [replace(base, position_noise=0.0, heading_noise=0.0, seed=0), *noisy]
+    return [replace(base, position_noise=0.0, heading_noise=0.0, seed=0, trials=matrix.trials), *noisy]

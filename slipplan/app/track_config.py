@@ -26,7 +26,7 @@ from slipplan.model.surfaces import SURFACES
 from slipplan.tracking.controllers import CONTROLLERS
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.truth import Mismatch
-from slipplan.validation import require
+from slipplan.validation import check, require
 
 TOP_KEYS = ("plan", "output_root", "plannable_cache", "tracking", "truth", "controller", "matrix")
 MATRIX_KEYS = tuple(f.name for f in fields(Matrix))
@@ -142,7 +142,7 @@ def matrix_of(d: dict) -> Matrix:
     missing = [k for k in MATRIX_KEYS if k not in m]
     require(not missing, f"matrix.{missing[0]}" if missing else "matrix", "missing")
     for key in MATRIX_KEYS:
-        if key not in ("position_noise", "heading_noise"):
+        if key not in ("position_noise", "heading_noise", "trials"):
             require(isinstance(m[key], list), f"matrix.{key}", f"must be a list, got {m[key]!r}")
     require(bool(m["controllers"]), "matrix.controllers", "must name at least one controller")
     for c in m["controllers"]:
@@ -164,6 +164,7 @@ def matrix_of(d: dict) -> Matrix:
     for s in m["seeds"]:
         TrackingOptions(seed=s)
     TrackingOptions(position_noise=m["position_noise"], heading_noise=m["heading_noise"])
+    check("matrix.trials", m["trials"])
     as_tuple = {k: tuple(m[k]) for k in MATRIX_KEYS if isinstance(m[k], list)}
     return Matrix(**{**m, **as_tuple})
 

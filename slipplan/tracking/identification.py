@@ -13,6 +13,8 @@ is speeds(x_j) minus the predicted speeds.
     fit's sum of squares.  The bank names the surface of the smallest score once the window is full
     and the scores tell the surfaces apart: the next-best score exceeds the best by more than
     ``excitation`` per interval.  Until then the estimate holds (at the start: the nominal model).
+    Once it has named the same surface over a whole window, the bank is settled: its decision is
+    kept, and only (b) goes on.
 (b) **The refinement**: from the named surface and its mass, the same windowed least squares on
     four log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the
     peak slip is ~ 1/c2), the mass factor, and a factor of the lateral attenuation k_s (Eq. 3),
@@ -39,7 +41,7 @@ from slipplan.simulation.options import IntegratorOptions
 from slipplan.simulation.sampled import held_step
 
 MASS_RANGE = (0.5, 2.0)  # the mass factor of every estimate stays in this range
-FACTOR_RANGE = (0.5, 2.0)  # the refinement's factors relative to the bank's surface and mass
+FACTOR_RANGE = (0.2, 5.0)  # the refinement's factors relative to the bank's surface and mass
 K_S_RANGE = (0.5, 0.999)  # the refined k_s stays here (below 1: room for its forward difference)
 REGULARISATION = 1e-8  # (m/s)^2 per unit log-factor^2 (mass: per unit factor^2)
 RELATIVE_STEP = 1e-4  # of each forward difference
@@ -120,22 +122,26 @@ class WindowFit:
     sum_e |r_e - P_e (theta - theta_e)|^2 + REGULARISATION |theta - prior|^2 within [lo, hi]."""
 
     def __init__(self, window: int, prior: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-        self.entries: deque = deque(maxlen=window)
-        self.prior, self.lo, self.hi = prior, lo, hi
+        self.window, self.prior, self.lo, self.hi = window, prior, lo, hi
         self.theta, self.score = prior.copy(), 0.0
+        n = prior.size
+        self.terms: deque = deque()  # per entry (P^T P, P^T c, c^T c) with c = r + P theta_e
+        self.sums = [np.zeros((n, n)), np.zeros(n), 0.0]
 
     def add(self, r: np.ndarray, p: np.ndarray) -> None:
-        self.entries.append((r, p, self.theta.copy()))
-        lhs = REGULARISATION * np.eye(self.theta.size)
-        rhs = REGULARISATION * self.prior
-        for r_e, p_e, theta_e in self.entries:
-            lhs = lhs + p_e.T @ p_e
-            rhs = rhs + p_e.T @ (r_e + p_e @ theta_e)
-        self.theta = np.clip(np.linalg.solve(lhs, rhs), self.lo, self.hi)
-        fitted = [r_e - p_e @ (self.theta - theta_e) for r_e, p_e, theta_e in self.entries]
-        self.score = float(sum(f @ f for f in fitted)) + REGULARISATION * float(
-            np.sum((self.theta - self.prior) ** 2)
-        )
+        c = r + p @ self.theta
+        term = (p.T @ p, p.T @ c, float(c @ c))
+        self.terms.append(term)
+        self.sums = [s + t for s, t in zip(self.sums, term, strict=True)]
+        if len(self.terms) > self.window:  # the oldest entry leaves the window
+            old = self.terms.popleft()
+            self.sums = [s - t for s, t in zip(self.sums, old, strict=True)]
+        ptp, ptc, ctc = self.sums
+        reg = REGULARISATION * np.eye(self.theta.size)
+        self.theta = np.clip(np.linalg.solve(ptp + reg, ptc + REGULARISATION * self.prior), self.lo, self.hi)
+        theta = self.theta  # sum |c_e - P_e theta|^2, expanded
+        fit = ctc - 2.0 * theta @ ptc + theta @ ptp @ theta
+        self.score = float(max(fit, 0.0)) + REGULARISATION * float(np.sum((theta - self.prior) ** 2))
 
 
 def _mass_packed(model: SlipModel):
@@ -181,6 +187,7 @@ class Identifier:
         self.intervals: deque = deque(maxlen=window)
         self.named: int | None = None
         self.curve: WindowFit | None = None
+        self.agreed = 0  # consecutive updates that named the same surface
         s = nominal.surface
         self.estimate = Estimate(None, s.c1, s.c2, s.c3, 1.0, 0.0)
 
@@ -188,7 +195,16 @@ class Identifier:
         return linearised(packed, theta, model, interval, self.ts, self.options)
 
     def update(self, interval: Interval) -> Estimate:
-        """The estimate after one more measured interval (an interval a model cannot predict is dropped)."""
+        """The estimate after one more measured interval (an interval a model cannot predict is dropped).
+
+        Once the bank has named the same surface over a whole window it is settled: its decision is
+        kept and only the refinement goes on."""
+        if self.agreed >= self.window:
+            if self._refresh_curve(interval) is not None:
+                self.intervals.append(interval)
+                name, gap = self.names[self.named], self.estimate.excitation
+                self.estimate = _curve_estimate(self.models[self.named], self.curve.theta, name, gap)
+            return self.estimate
         terms = [self._linearised(self.packed[i], fit.theta, self.models[i], interval)
                  for i, fit in enumerate(self.bank)]  # fmt: skip
         if any(t is None for t in terms):
@@ -203,6 +219,7 @@ class Identifier:
             self.estimate = dataclasses.replace(self.estimate, excitation=gap)
             return self.estimate
         i = int(order[0])
+        self.agreed = self.agreed + 1 if i == self.named else 1
         if i != self.named and not self._start_curve(i):
             return self.estimate
         if i == self.named and self._refresh_curve(interval) is None:

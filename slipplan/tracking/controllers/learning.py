@@ -7,9 +7,15 @@ At each sample t_k, with the state measured at t_j (j <= k):
    ``window`` intervals, names a surface once the scores tell them apart (``excitation``); a
    regularised fit then refines the curve's scale, its shape and the mass.  Until a surface is
    named the estimate holds (at the start: the nominal model).
-2. **Track.** :mod:`~slipplan.tracking.controllers.nmpc` (its settings are this controller's
-   ``iterations`` ... ``max_steps``) follows the current plan, predicting with the learned model
-   once a surface is named.
+2. **Drive.** The plan's own held torques are applied open loop while the learned model predicts
+   that they end within ``replan_threshold`` of the target: before the ground is identified (nmpc
+   on a wrong model is what carries a robot off its plan), and after, where the plan still does
+   its job (feedback would only feed the pose noise back).  A re-planned motion that meets the
+   target on the learned model is tracked by :mod:`~slipplan.tracking.controllers.nmpc` (its
+   settings are this controller's ``iterations`` ... ``max_steps``) predicting with the learned
+   model, which the identification keeps refining; a step of nmpc stands only if the learned model
+   predicts that the new coefficients end closer to the target than the old ones (else it is
+   undone: ``undone`` counts them), so that measurement noise cannot walk it away.
 3. **Re-plan.** Once a surface is named, if the learned model predicts from the measured state that
    the current plan ends farther than ``replan_threshold`` from the target, a re-plan starts
    (:mod:`slipplan.tracking.replan`): it plans from the state predicted at t_k+d, d =
@@ -23,8 +29,9 @@ At each sample t_k, with the state measured at t_j (j <= k):
    ``max_replans`` re-plans are started, none with less than ``min_horizon`` s left, and none within
    ``window`` samples of the last one's start.
 
-Before the ground is identified the plan's own held torques are applied (open loop): nmpc on a
-wrong model is what carries the robot off the plan in the first place.
+The measured pose is filtered: pose = prediction + ``pose_gain`` (measured - prediction), the
+prediction being the learned model's held step from the last filtered state (the rates are measured
+without noise and are used as they are).
 
 Every re-plan is recorded in ``replans`` and the estimate at every sample in ``estimates``.
 """
@@ -66,7 +73,7 @@ class Settings(nmpc.Settings):
     excitation: float = 1e-12
     replan_threshold: float = 0.02
     replan_delay: int = 2
-    max_replans: int = 4
+    max_replans: int = 8
     min_horizon: float = 0.5
     replan_max_iter: int = 30
     pose_gain: float = 0.1
@@ -115,6 +122,7 @@ class Controller:
         self.switches: list[int] = []  # the samples where a new plan's torques were first applied
         self.estimates: list = []  # the estimate at each sample
         self.last_start = -(10**9)
+        self.undone = 0  # nmpc steps the guard undid
 
     @property
     def failures(self) -> int:
@@ -147,8 +155,6 @@ class Controller:
             u = np.clip(self._track(k, j, x_measured), -self.limit, self.limit)
             if self._should_replan(k, j, x_measured):
                 self._start_replan(k, j, x_measured, u)
-            elif self.open_torques is not None and not self.replans and self.identifier.estimate.surface:
-                self.open_torques = None  # identified, and the plan still meets the target: nmpc takes over
         self.inner.applied[k - self.offset] = u  # what was applied, within the robot's limit
         self.applied[k] = u
         return u
@@ -164,7 +170,18 @@ class Controller:
         local_k, local_j = k - self.offset, j - self.offset
         if local_j < 0:  # a late measurement from before the new plan: its own torque
             return self.inner.reference.u[local_k]
-        return self.inner.control(local_k, local_j, x_measured)
+        inner, before = self.inner, self.inner.lam.copy()
+        u = inner.control(local_k, local_j, x_measured)
+        if inner.held is not None or np.array_equal(inner.lam, before):
+            return u
+        after = inner.lam  # the guard: nmpc's step stands only if the learned model says it ends closer
+        moved = self._remaining_error(j, x_measured)
+        inner.lam = before
+        if moved <= self._remaining_error(j, x_measured):
+            inner.lam = after
+            return u
+        self.undone += 1
+        return before.reshape(inner.basis.n_inputs, inner.basis.n_per_input) @ inner._hold[local_k]
 
     def _remaining_error(self, k: int, x: np.ndarray) -> float:
         """|y(T) - y_d| of the current plan's coefficients from state ``x`` at sample k, learned model."""
@@ -186,7 +203,7 @@ class Controller:
             return False
         if self.inner.held is not None:  # in nmpc's held tail
             return False
-        if self.open_torques is not None and (self.offset or self.replans):
+        if self.open_torques is not None and self.replans:
             return True  # driving the closest plan open loop: from a later state a plan may reach
         return self._remaining_error(j, x_measured) > s.replan_threshold
 
