@@ -39,6 +39,7 @@ from slipplan.model.params import P_MASS, P_WHEEL_LOAD, SlipModel
 from slipplan.model.surfaces import SURFACES, Surface
 from slipplan.simulation.options import IntegratorOptions
 from slipplan.simulation.sampled import held_step
+from slipplan.validation import LIMITS
 
 MASS_RANGE = (0.5, 2.0)  # the mass factor of every estimate stays in this range
 FACTOR_RANGE = (0.2, 5.0)  # the refinement's factors relative to the bank's surface and mass
@@ -173,6 +174,19 @@ def _curve_packed(model: SlipModel):
     return packed
 
 
+def _curve_bounds(model: SlipModel) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds of theta = log (kappa, gamma, mass, k_s factor) on ``model``'s surface: the ranges
+    of the module docstring, and inside the limits of a surface's c1, c2, c3 (with a margin for the
+    forward differences)."""
+    s, k_s = model.surface, model.lateral_attenuation
+    room = [LIMITS["surface.c1"].hi / s.c1, LIMITS["surface.c3"].hi / s.c3 if s.c3 else math.inf]
+    kappa = math.log(min(FACTOR_RANGE[1], 0.99 * min(room)))
+    gamma = math.log(min(FACTOR_RANGE[1], 0.99 * LIMITS["surface.c2"].hi / s.c2))
+    low = math.log(FACTOR_RANGE[0])
+    lo = np.array([low, low, math.log(MASS_RANGE[0]), math.log(K_S_RANGE[0] / k_s)])
+    return lo, np.array([kappa, gamma, math.log(MASS_RANGE[1]), math.log(K_S_RANGE[1] / k_s)])
+
+
 class Identifier:
     """(a), then (b) of the module docstring: the estimate after every measured interval."""
 
@@ -230,9 +244,7 @@ class Identifier:
     def _start_curve(self, i: int) -> bool:
         """(b) afresh from surface i: the whole window linearised at the bank's mass."""
         prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0]), 0.0])
-        bound, k_s = math.log(FACTOR_RANGE[1]), self.models[i].lateral_attenuation
-        lo = np.array([-bound, -bound, math.log(MASS_RANGE[0]), math.log(K_S_RANGE[0] / k_s)])
-        hi = np.array([bound, bound, math.log(MASS_RANGE[1]), math.log(K_S_RANGE[1] / k_s)])
+        lo, hi = _curve_bounds(self.models[i])
         curve = WindowFit(self.window, prior, lo, hi)
         packed = _curve_packed(self.models[i])
         for interval in self.intervals:
