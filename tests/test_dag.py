@@ -202,7 +202,7 @@ def test_rule_all_has_each_optional_products_figures_once_its_table_exists(paper
     optional = {
         "results/study/summary.parquet": ["study_integrals"],
         "results/calibration.parquet": ["calibration", "slip_accrual"],
-        "results/tracking.parquet": ["tracking", "tracking_detail", "tracking_paths"],
+        "results/tracking.parquet": ["tracking", "tracking_detail", "tracking_trials", "tracking_paths"],
     }
     paper_only = dag.all_targets(paper, exists=lambda p: False)
     for table, names in optional.items():

@@ -232,8 +232,8 @@ def tracking_figures(plan: Plan) -> list[Figure]:
     options = ("--table", table, "--trajectories", trajectories, "--case", plan.tracking_case)
     paths = Figure("tracking_paths", "tracking_paths", options, (table, trajectories),
                    "report/tracking_paths.rst", "Tracking")  # fmt: skip
-    tables = [table_figure(n, table, f"report/{n}.rst", "Tracking") for n in ("tracking", "tracking_detail")]
-    return [*tables, paths]
+    names = ("tracking", "tracking_detail", "tracking_trials")
+    return [*(table_figure(n, table, f"report/{n}.rst", "Tracking") for n in names), paths]
 
 
 def optional_figures(plan: Plan) -> dict[str, list[Figure]]:

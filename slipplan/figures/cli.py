@@ -63,6 +63,7 @@ FIGURES = {
         "tracking", ("table",), lambda m, a: m.tracking_detail_figure(parquet(a.table), a.out)
     ),
     "tracking_paths": Entry("tracking_paths", ("table", "trajectories"), tracking_paths),
+    "tracking_trials": Entry("trials", ("table",), lambda m, a: m.trials_figure(parquet(a.table), a.out)),
 }
 
 

@@ -6,12 +6,15 @@ corrects the mismatch, and ``fig3/snow``, where every controller misses.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 
 from slipplan.analysis.tracking import BASELINE
 from slipplan.figures.style import WHEEL_NAMES, caption, legend_right, new_figure, save, short
 from slipplan.figures.tracking import controller_style
+from slipplan.model.surfaces import SURFACES, Surface
 from slipplan.tracking.controllers import in_order, label
 
 #: The cases drawn without ``--case``: one where feedback works, one where every controller misses.
@@ -28,9 +31,11 @@ def parse_cases(value: str | None) -> list[tuple[str, str]]:
 
 def case_rows(table: pd.DataFrame, experiment: str, perturbation: str) -> pd.DataFrame:
     """The noise-free rows of one case, in the controllers' registry order."""
+    first = table["trial"] == 1 if "trial" in table else True  # a later trial drives another plan
     cell = table[
         (table["plan_experiment"] == experiment) & (table["perturbation"] == perturbation) & (~table["noisy"])
-    ]
+        & first
+    ]  # fmt: skip
     if cell.empty:
         raise ValueError(f"no noise-free cell {experiment!r} / {perturbation!r} in the tracking table")
     order = {name: i for i, name in enumerate(in_order(cell["controller"]))}
@@ -67,6 +72,24 @@ def _draw_case(ax, cell: pd.DataFrame, trajectories: pd.DataFrame) -> None:
         ax[1].semilogy(run["t"], np.maximum(error, 1e-9), **style)
         ax[2].step(run["t"], run["u1"], where="post", **style)
         ax[3].step(run["t"], run["u2"], where="post", **style)
+        _draw_learning(ax, row, run, style)
+
+
+def _draw_learning(ax, row, run: pd.DataFrame, style: dict) -> None:
+    """A learning controller's re-plans (where their torques start, on its path) and its identified
+    peak friction against t (beside the true surface's, dashed)."""
+    if "peak_friction_estimate" not in run or not np.isfinite(run["peak_friction_estimate"]).any():
+        return
+    log = json.loads(getattr(row, "replan_log", "[]") or "[]")
+    starts = [r["effective"] for r in log if r["accepted"] and r["effective"] < len(run)]
+    if starts:
+        at = run.iloc[starts]
+        ax[0].plot(at["x"], at["y"], "x", color=style["color"], markersize=8, markeredgewidth=2,
+                   label=f"{label(row.controller)}: re-plan takes over")  # fmt: skip
+    ax[4].step(run["t"], run["peak_friction_estimate"], where="post", **style)
+    s = SURFACES[row.truth_surface]
+    truth = Surface(s.name, s.c1 * getattr(row, "c1_factor", 1.0), s.c2, s.c3).peak_friction
+    ax[4].axhline(truth, color="k", linestyle="--", linewidth=1.0, alpha=0.6)
 
 
 def _label_row(ax, letters: str, experiment: str, perturbation: str) -> None:
@@ -75,30 +98,34 @@ def _label_row(ax, letters: str, experiment: str, perturbation: str) -> None:
     ax[0].set_title(f"({letters[0]}) paths", loc="left")
     ax[1].set(xlabel="t [s]", ylabel=r"$\|(x,y)-(x,y)_{ref}\|$ [m]")
     ax[1].set_title(f"({letters[1]}) distance from the reference", loc="left")
-    for a, letter, wheel, u in zip(ax[2:], letters[2:], WHEEL_NAMES, ("$u_1$", "$u_2$"), strict=True):
+    for a, letter, wheel, u in zip(ax[2:4], letters[2:4], WHEEL_NAMES, ("$u_1$", "$u_2$"), strict=True):
         a.set(xlabel="t [s]", ylabel=f"{u} [N m]")
         a.set_title(f"({letter}) torque of the {wheel} (held)", loc="left")
-    legend_right(ax[3], handles=ax[0].get_lines(), title="terminal error")
+    ax[4].set(xlabel="t [s]", ylabel=r"$\mu_{max}$")
+    ax[4].set_title(f"({letters[4]}) identified peak friction (dashed: true)", loc="left")
+    legend_right(ax[4], handles=ax[0].get_lines(), title="terminal error")
 
 
 def paths_figure(table: pd.DataFrame, trajectories: pd.DataFrame, cases, out_stem) -> list[str]:
     """One row per case (noise-free): the paths, the distance from the reference against t and the torques
     each controller held; each row titled with the case and what it shows."""
     cells = [(e, p, case_rows(table, e, p)) for e, p in cases]
-    fig, ax = new_figure(len(cells), 4, width=19, height=ROW_HEIGHT * len(cells) + 1.0)
+    fig, ax = new_figure(len(cells), 5, width=23, height=ROW_HEIGHT * len(cells) + 1.0)
     inch = 1 / fig.get_figheight()
     fig.subplots_adjust(left=0.04, right=0.86, top=1 - 0.55 * inch, bottom=0.9 * inch, hspace=0.75,
                         wspace=0.3)  # fmt: skip
     for k, (experiment, perturbation, cell) in enumerate(cells):
-        row = ax[4 * k : 4 * k + 4]
+        row = ax[5 * k : 5 * k + 5]
         _draw_case(row, cell, trajectories)
-        _label_row(row, "abcdefghijklmnopqrstuvwxyz"[4 * k : 4 * k + 4], experiment, perturbation)
+        _label_row(row, "abcdefghijklmnopqrstuvwxyz"[5 * k : 5 * k + 5], experiment, perturbation)
         top = row[0].get_position().y1
         plan = f"{experiment}'s plan (made on {cell['plan_surface'].iloc[0]}) driven on {perturbation}"
         fig.text(0.04, top + 0.32 * inch, f"{plan}: {verdict(cell)}", fontsize=10.5, fontweight="bold")
     caption(
         fig,
         f"Noise-free closed loops at Ts = {cells[0][2]['sample_period'].iloc[0] * 1e3:g} ms, every "
-        "controller knowing only the nominal model; the legend gives each terminal position error.",
+        "controller but learning knowing only the nominal model (learning identifies the ground: its "
+        "peak friction in the last panel, its re-plans marked x on its path); the legend gives each "
+        "terminal position error.",
     )
     return save(fig, out_stem)

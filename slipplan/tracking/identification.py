@@ -205,6 +205,15 @@ class Identifier:
         s = nominal.surface
         self.estimate = Estimate(None, s.c1, s.c2, s.c3, 1.0, 0.0)
 
+    def settle_on(self, name: str, mass_factor: float) -> None:
+        """Skip the bank: refine from Table 2 surface ``name`` and ``mass_factor`` from the next interval."""
+        i = self.names.index(name)
+        self.bank[i].theta = np.array([mass_factor])
+        self.intervals.clear()
+        self._start_curve(i)
+        self.agreed = self.window
+        self.estimate = _curve_estimate(self.models[i], self.curve.theta, name, self.estimate.excitation)
+
     def _linearised(self, packed, theta, model, interval):
         return linearised(packed, theta, model, interval, self.ts, self.options)
 
