@@ -11,6 +11,7 @@ G = C [Phi(N, k+1) B_k]_k (the sampled twin of Eq. 45) and the least-norm step -
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,7 @@ from slipplan.simulation.sampled import held_step
 from slipplan.tracking.options import HOLDS
 from slipplan.validation import InvalidValue
 
+LINEARISED_FALLBACK = "LSODA"  # the fallback of the linearised passes (:func:`_along`)
 MAX_CORRECTIONS = 10  # Gauss-Newton steps of the "corrected" hold (each one pass along the grid)
 
 
@@ -71,7 +73,14 @@ def held_torques(problem: PlanningProblem, lam: np.ndarray, t: np.ndarray, hold:
 
 
 def _along(problem: PlanningProblem, u: np.ndarray, ts: float, options: IntegratorOptions):
-    """The nominal states at the samples under ``u`` and each interval's A_k, B_k."""
+    """The nominal states at the samples under ``u`` and each interval's A_k, B_k.
+
+    A failed linearised step falls back on :data:`LINEARISED_FALLBACK` (where the options have a
+    fallback at all): from rest the variational equation fails in BDF, and LSODA takes 12 ms where
+    Radau takes 0.45 s, agreeing with it to 2e-9.  The states the reference stores are the plain
+    pass's (:func:`_plain`), with the options' own fallback."""
+    if options.fallback is not None:
+        options = dataclasses.replace(options, fallback=LINEARISED_FALLBACK)
     p = problem.model.pack()
     n = u.shape[0]
     x = np.empty((n + 1, N_STATE))

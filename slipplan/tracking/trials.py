@@ -4,8 +4,8 @@ Trial 1 drives the plan.  After trial j the model is identified over the whole o
 identification of :mod:`slipplan.tracking.identification` with a window of every measured
 interval.  Trial j+1 drives a plan re-made from the start on that model: the robust planner from
 x0 to the target in the plan's basis, warm-started from trial j's plan, brought to the sample grid
-with the same hold (its simulations fall back on :data:`TRIAL_FALLBACK`).  A controller that
-learns within a trial (``learning``) starts trial j+1 with the identified model as its nominal one.
+with the same hold.  A controller that learns within a trial (``learning``) starts trial j+1 with
+the identified model as its nominal one.
 If the re-plan does not converge within the torque limit, trial j+1 drives trial j's plan again.
 The trials stop once one ends within the planner's tol of the target (|y(T) - y_d|): the later
 ones are not driven.  When the controller identified the ground itself, its last estimate names the
@@ -26,9 +26,6 @@ from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.reference import SampledReference, sample_plan
 
 EXCITATION = 1e-12  # (m/s)^2 per interval: as the learning controller's default
-#: The fallback integrator of a trial's planning and reference: the linearised first interval from
-#: rest fails in BDF; LSODA then takes 12 ms where Radau takes 0.45 s, and agrees with it to 2e-9.
-TRIAL_FALLBACK = "LSODA"
 
 
 def identified_model(reference: SampledReference, loop, named=None):
@@ -56,14 +53,13 @@ def next_reference(reference: SampledReference, loop, tol: float, named=None) ->
     if model is None:
         return reference
     problem = dataclasses.replace(reference.problem, model=model, lambda0=reference.lam, task=None)
-    simulation = dataclasses.replace(reference.options, fallback=TRIAL_FALLBACK)
-    options = PlannerOptions(method="robust", tol=tol, simulation=simulation)
+    options = PlannerOptions(method="robust", tol=tol, simulation=reference.options)
     result = plan(problem, options, n_output=0)
     if not result.converged:
         return reference
     try:
         new = sample_plan(problem, result.lam, reference.sample_period, reference.hold, tol=tol,
-                          options=simulation)  # fmt: skip
+                          options=reference.options)  # fmt: skip
     except RuntimeError:  # the sampled reference failed on the identified model
         return reference
     limit = reference.problem.model.robot.torque_limit

@@ -29,9 +29,9 @@ At each sample t_k, with the state measured at t_j (j <= k):
    ``max_replans`` re-plans are started, none with less than ``min_horizon`` s left, and none within
    ``window`` samples of the last one's start.
 
-The measured pose is filtered: pose = prediction + ``pose_gain`` (measured - prediction), the
-prediction being the learned model's held step from the last filtered state (the rates are measured
-without noise and are used as they are).
+The measured pose is filtered by dead reckoning: pose = prediction + ``pose_gain`` (measured -
+prediction), the prediction being the last filtered pose plus the trapezoid of the measured rates
+(they carry no noise and are used as they are); at the start, the plan's start.
 
 Every re-plan is recorded in ``replans`` and the estimate at every sample in ``estimates``.
 """
@@ -45,7 +45,7 @@ import numpy as np
 
 from slipplan.model.dynamics import output
 from slipplan.planning.problem import PlannerOptions
-from slipplan.simulation.sampled import held_step, predict
+from slipplan.simulation.sampled import predict
 from slipplan.tracking import replan as replanning
 from slipplan.tracking.controllers import nmpc
 from slipplan.tracking.identification import Identifier, Interval, learned_model
@@ -76,7 +76,7 @@ class Settings(nmpc.Settings):
     max_replans: int = 8
     min_horizon: float = 0.5
     replan_max_iter: int = 30
-    pose_gain: float = 0.1
+    pose_gain: float = 0.05
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -129,16 +129,19 @@ class Controller:
         return self.retired_failures + self.inner.failures
 
     def _filtered(self, j: int, x_measured: np.ndarray) -> np.ndarray:
-        """The measured state with its pose blended with the one-step prediction from the last estimate:
-        pose = prediction + pose_gain (measured - prediction); the rates are the measured ones."""
-        if j - 1 not in self.measured:
-            return x_measured
-        step = held_step(self.nominal, self.applied[j - 1], self.measured[j - 1], self.ts,
-                         options=self.inner.options, p=self.inner.p)  # fmt: skip
-        if not step.success:
+        """The measured state with its pose (x, y, l theta) blended with dead reckoning:
+        pose = prediction + pose_gain (measured - prediction), the prediction being the last estimate
+        plus the trapezoid of the measured rates over the interval (at the start: the plan's start);
+        the rates are the measured ones (exact)."""
+        if j == 0:
+            predicted = self.reference.problem.x0[:3]
+        elif j - 1 in self.measured:
+            last = self.measured[j - 1]
+            predicted = last[:3] + 0.5 * self.ts * (last[5:8] + x_measured[5:8])
+        else:
             return x_measured
         x = x_measured.copy()
-        x[:3] = step.x[:3] + self.settings.pose_gain * (x_measured[:3] - step.x[:3])
+        x[:3] = predicted + self.settings.pose_gain * (x_measured[:3] - predicted)
         return x
 
     def control(self, k: int, j: int, x_measured: np.ndarray) -> np.ndarray:
