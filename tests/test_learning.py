@@ -15,7 +15,7 @@ from slipplan.tracking.identification import Identifier, Interval
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.reference import sample_plan
-from slipplan.tracking.trials import next_reference
+from slipplan.tracking.trials import end_error, next_reference, trial_loops
 from slipplan.tracking.truth import Mismatch, true_model
 
 TS = 0.05
@@ -123,3 +123,15 @@ def test_a_bad_learning_key_exits_2_with_its_name(setting, key, capsys):
         main(["plan=fig3", setting])
     assert exit_.value.code == 2
     assert key in capsys.readouterr().err
+
+
+def test_the_trials_stop_once_one_ends_within_tol(fig3_reference):
+    """On the nominal model trial 1 already ends within tol: no second trial is driven; with the mass 20 %
+    up the three trials are driven until one ends within tol (the second)."""
+    nominal = true_model(fig3_reference.problem.model, Mismatch())
+    heavier = true_model(fig3_reference.problem.model, Mismatch(mass_factor=1.2))
+    options = TrackingOptions(trials=3)
+    on_nominal = trial_loops(fig3_reference, open_loop.Controller, nominal, options, 1e-4)
+    on_heavier = trial_loops(fig3_reference, open_loop.Controller, heavier, options, 1e-4)
+    assert len(on_nominal) == 1
+    assert len(on_heavier) == 2 and end_error(on_heavier[-1][0], on_heavier[-1][2], heavier) < 1e-4

@@ -13,7 +13,9 @@ At each sample t_k, with the state measured at t_j (j <= k):
    its job (feedback would only feed the pose noise back).  A re-planned motion that meets the
    target on the learned model is tracked by :mod:`~slipplan.tracking.controllers.nmpc` (its
    settings are this controller's ``iterations`` ... ``max_steps``) predicting with the learned
-   model, which the identification keeps refining; a step of nmpc stands only if the learned model
+   model, which the identification keeps refining (its torque plus the hold's offset,
+   :func:`hold_offset`, so that where it keeps the plan it applies the reference's own torques);
+   a step of nmpc stands only if the learned model
    predicts that the new coefficients end closer to the target than the old ones (else it is
    undone: ``undone`` counts them), so that measurement noise cannot walk it away.
 3. **Re-plan.** Once a surface is named, if the learned model predicts from the measured state that
@@ -29,9 +31,10 @@ At each sample t_k, with the state measured at t_j (j <= k):
    ``max_replans`` re-plans are started, none with less than ``min_horizon`` s left, and none within
    ``window`` samples of the last one's start.
 
-The measured pose is filtered by dead reckoning: pose = prediction + ``pose_gain`` (measured -
-prediction), the prediction being the last filtered pose plus the trapezoid of the measured rates
-(they carry no noise and are used as they are); at the start, the plan's start.
+The measured pose is filtered: pose = prediction + ``pose_gain`` (measured - prediction), the
+prediction being the learned model's held step from the last filtered state (the rates are measured
+without noise and are used as they are).  The identification is given the filtered states with the
+heading dead-reckoned from the plan's start (the trapezoid of the exact l theta_dot).
 
 Every re-plan is recorded in ``replans`` and the estimate at every sample in ``estimates``.
 """
@@ -45,7 +48,7 @@ import numpy as np
 
 from slipplan.model.dynamics import output
 from slipplan.planning.problem import PlannerOptions
-from slipplan.simulation.sampled import predict
+from slipplan.simulation.sampled import held_step, predict
 from slipplan.tracking import replan as replanning
 from slipplan.tracking.controllers import nmpc
 from slipplan.tracking.identification import Identifier, Interval, learned_model
@@ -69,6 +72,7 @@ BOUNDS = {
 
 @dataclass(frozen=True)
 class Settings(nmpc.Settings):
+    tail_samples: int = 0  # nmpc's held tail off: near T it asks for torques past the motors' limit
     window: int = 4
     excitation: float = 1e-12
     replan_threshold: float = 0.02
@@ -76,7 +80,7 @@ class Settings(nmpc.Settings):
     max_replans: int = 8
     min_horizon: float = 0.5
     replan_max_iter: int = 30
-    pose_gain: float = 0.05
+    pose_gain: float = 0.1
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -88,6 +92,16 @@ class Settings(nmpc.Settings):
 def _nmpc_settings(settings: Settings) -> nmpc.Settings:
     names = [f.name for f in dataclasses.fields(nmpc.Settings)]
     return nmpc.Settings(**{n: getattr(settings, n) for n in names})
+
+
+def hold_offset(reference) -> np.ndarray:
+    """(N, 2): the reference's held torques minus the interval means of its plan's u(t): what the
+    hold adds so that the sampled motion meets the target.  nmpc's torque (the mean of its
+    coefficients' u(t)) plus it is the reference's own torque where nmpc keeps the plan."""
+    basis = reference.problem.basis
+    coefficients = reference.lam.reshape(basis.n_inputs, basis.n_per_input)
+    means = basis.mean_rows(reference.t[:-1], reference.t[1:]) @ coefficients.T
+    return reference.u - means
 
 
 @dataclass
@@ -111,10 +125,13 @@ class Controller:
             self.nominal, self.ts, reference.options, settings.window, settings.excitation
         )
         self.inner, self.offset = nmpc.Controller(reference, _nmpc_settings(settings)), 0
+        self.hold_offset = hold_offset(reference)
         self.open_torques: np.ndarray | None = reference.u  # until identified: the plan, open loop
         self.open_start = 0
         self.retired_failures = 0
-        self.measured: dict[int, np.ndarray] = {}
+        self.measured: dict[int, np.ndarray] = {}  # sample -> the filtered state
+        self.reckoned: dict[int, np.ndarray] = {}  # ... with the dead-reckoned heading
+        self.heading: dict[int, float] = {}
         self.applied = np.zeros((n, 2))
         self.pending: _Pending | None = None
         self.replans: list[replanning.Replan] = []
@@ -129,26 +146,36 @@ class Controller:
         return self.retired_failures + self.inner.failures
 
     def _filtered(self, j: int, x_measured: np.ndarray) -> np.ndarray:
-        """The measured state with its pose (x, y, l theta) blended with dead reckoning:
-        pose = prediction + pose_gain (measured - prediction), the prediction being the last estimate
-        plus the trapezoid of the measured rates over the interval (at the start: the plan's start);
-        the rates are the measured ones (exact)."""
-        if j == 0:
-            predicted = self.reference.problem.x0[:3]
-        elif j - 1 in self.measured:
-            last = self.measured[j - 1]
-            predicted = last[:3] + 0.5 * self.ts * (last[5:8] + x_measured[5:8])
-        else:
+        """The measured state with its pose blended with the one-step prediction from the last estimate:
+        pose = prediction + pose_gain (measured - prediction); the rates are the measured ones."""
+        if j - 1 not in self.measured:
+            return x_measured
+        step = held_step(self.nominal, self.applied[j - 1], self.measured[j - 1], self.ts,
+                         options=self.inner.options, p=self.inner.p)  # fmt: skip
+        if not step.success:
             return x_measured
         x = x_measured.copy()
-        x[:3] = predicted + self.settings.pose_gain * (x_measured[:3] - predicted)
+        x[:3] = step.x[:3] + self.settings.pose_gain * (x_measured[:3] - step.x[:3])
         return x
+
+    def _dead_reckoned(self, j: int, x: np.ndarray) -> np.ndarray:
+        """``x`` with l theta dead-reckoned from the plan's start: the trapezoid of the measured (exact)
+        l theta_dot.  What the identification is given: a heading measured with noise would turn the
+        exact velocities into a lateral slip that is not there."""
+        if j == 0:
+            self.heading[0] = self.reference.problem.x0[2]
+        elif j - 1 in self.heading:
+            self.heading[j] = self.heading[j - 1] + 0.5 * self.ts * (self.measured[j - 1][7] + x[7])
+        out = x.copy()
+        out[2] = self.heading.get(j, x[2])
+        return out
 
     def control(self, k: int, j: int, x_measured: np.ndarray) -> np.ndarray:
         x_measured = self._filtered(j, x_measured)
-        self.measured[j] = x_measured
-        if j - 1 in self.measured:
-            self._identify(Interval(self.measured[j - 1], self.applied[j - 1], x_measured))
+        reckoned = self._dead_reckoned(j, x_measured)
+        if j - 1 in self.reckoned:
+            self._identify(Interval(self.reckoned[j - 1], self.applied[j - 1], reckoned))
+        self.measured[j], self.reckoned[j] = x_measured, reckoned
         self.estimates.append(self.identifier.estimate)
         if self.pending is not None and k == self.pending.effective:
             self._take_effect(self.pending)
@@ -175,16 +202,17 @@ class Controller:
             return self.inner.reference.u[local_k]
         inner, before = self.inner, self.inner.lam.copy()
         u = inner.control(local_k, local_j, x_measured)
-        if inner.held is not None or np.array_equal(inner.lam, before):
+        if inner.held is not None:  # nmpc's held tail: its own torques
             return u
-        after = inner.lam  # the guard: nmpc's step stands only if the learned model says it ends closer
-        moved = self._remaining_error(j, x_measured)
-        inner.lam = before
-        if moved <= self._remaining_error(j, x_measured):
-            inner.lam = after
-            return u
-        self.undone += 1
-        return before.reshape(inner.basis.n_inputs, inner.basis.n_per_input) @ inner._hold[local_k]
+        if not np.array_equal(inner.lam, before):  # the guard: the step stands only if it ends closer
+            after, moved = inner.lam, self._remaining_error(j, x_measured)
+            inner.lam = before
+            if moved <= self._remaining_error(j, x_measured):
+                inner.lam = after
+            else:
+                self.undone += 1
+                u = before.reshape(inner.basis.n_inputs, inner.basis.n_per_input) @ inner._hold[local_k]
+        return u + self.hold_offset[local_k]
 
     def _remaining_error(self, k: int, x: np.ndarray) -> float:
         """|y(T) - y_d| of the current plan's coefficients from state ``x`` at sample k, learned model."""
@@ -216,7 +244,8 @@ class Controller:
             return self.open_torques[k - self.open_start :]
         inner = self.inner
         coefficients = inner.lam.reshape(inner.basis.n_inputs, inner.basis.n_per_input)
-        return inner._hold[k - self.offset :] @ coefficients.T
+        local = k - self.offset
+        return inner._hold[local:] @ coefficients.T + self.hold_offset[local:]
 
     def _start_replan(self, k: int, j: int, x_measured: np.ndarray, u_k: np.ndarray) -> None:
         s, ref, inner = self.settings, self.reference, self.inner
@@ -257,5 +286,6 @@ class Controller:
         if pending.inner is not None:
             self.retired_failures += self.inner.failures
             self.inner, self.offset, self.open_torques = pending.inner, pending.effective, None
+            self.hold_offset = hold_offset(pending.inner.reference)
         elif pending.open_torques is not None:
             self.open_torques, self.open_start = pending.open_torques, pending.effective
