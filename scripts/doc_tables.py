@@ -34,7 +34,9 @@ def paper_runs(summary: pd.DataFrame) -> str:
 
 def tracking_headline(t: pd.DataFrame) -> str:
     """docs/tracking.md's table: terminal position error per controller (the registry's order and
-    labels, one column each) and kind of mismatch."""
+    labels, one column each) and kind of mismatch; trial 1 (the later trials in their own lines)."""
+    trials = t
+    t = t[t["trial"] == 1] if "trial" in t else t
     controllers = in_order(t["controller"])
     clean = t[~t["noisy"]]
     own = clean["truth_surface"] == clean["plan_surface"]
@@ -65,13 +67,27 @@ def tracking_headline(t: pd.DataFrame) -> str:
     ]
     lines.append(f"| none, pose noise | {len(noisy) // len(controllers)} | " + " | ".join(cols) + " |")
     counts = {}
-    for c in ("nmpc", "adaptive_nmpc"):
+    for c in ("learning", "nmpc", "adaptive_nmpc"):
         within = clean[surface & (clean["controller"] == c)]["position_error"]
         counts[c] = f"{int((within < 0.02).sum())} of {within.size}"
     zoh = t.drop_duplicates("plan_run_id")["left_hold_error"]
+    learned = trials[(trials["controller"] == "learning") & trials["plannable"].astype(bool)]
+    by_trial = {}
+    for _, rows in learned[~learned["noisy"]].groupby(["plan_run_id", "perturbation"]):
+        ordered = rows.sort_values("trial")["position_error"].to_numpy()
+        for n in (1, 2, 3):  # a cell whose trials stopped keeps its last one
+            by_trial.setdefault(n, []).append(ordered[min(n, ordered.size) - 1])
+    trial_line = {
+        n: f"{sum(e < 1e-3 for e in v)} of {len(v)} within 1 mm, max {max(v):.2g}"
+        for n, v in by_trial.items()
+    }
+    noisy_learned = learned[learned["noisy"]]["position_error"]
     wall = t[t["controller"] == "nmpc"]["step_wall_p95_ms"]
     return "\n".join(lines) + (
         f"\nwithin 2 cm on the plannable other-surface cells: {counts}"
+        f"\nlearning by trial (noise-free plannable): {trial_line}"
+        f"\nlearning, noisy plannable: {int((noisy_learned < 0.03).sum())} of {noisy_learned.size}"
+        f" within 3 cm, max {noisy_learned.max():.2g}"
         f"\nzero-order hold u(t_k), no feedback: {zoh.min():.3g}-{zoh.max():.3g} m"
         f"\nnmpc p95 wall per sample: median over runs {wall.median():.3g} ms, max {wall.max():.3g} ms"
         f"\nstatus: {t['status'].value_counts().to_dict()}"
