@@ -259,10 +259,41 @@ def test_tracking_paths_draws_one_titled_row_per_comma_separated_case_and_names_
     args = cli.parse(cli.parser(), [*argv, "--case", "fig3/mass x1.1,fig3/ice"])
     paths.paths_figure(table, trajectories, paths.parse_cases(args.case), args.out)
     fig = kept[0]
-    assert len(fig.axes) == 8
+    assert len(fig.axes) == 10  # per case: paths, distance, two torques, the identified peak friction
     texts = [t.get_text() for t in shown_texts(fig)]
+    assert any("identified peak friction" in t for t in texts)
     assert any("mass x1.1: feedback corrects the mismatch" in t for t in texts)
     assert any("ice: target out of reach on the true model (not plannable)" in t for t in texts)
     assert any("right wheel" in t for t in texts) and any("left wheel" in t for t in texts)
     assert not any("wheel 1" in t or "wheel 2" in t for t in texts)
     assert_no_legend_covers_an_axes(fig)
+
+
+def test_tracking_trials_draws_the_largest_error_per_trial_and_true_surface(tmp_path, monkeypatch):
+    import slipplan.figures.trials as trials
+
+    rows = [
+        dict(
+            controller="learning",
+            truth_surface=s,
+            trial=n,
+            noisy=False,
+            plannable=True,
+            position_error=e / n**3,
+        )
+        for s, e in (("snow", 0.02), ("ice", 0.01))
+        for n in (1, 2, 3)
+    ]
+    rows += [dict(controller="open_loop", truth_surface="snow", trial=1, noisy=False, plannable=True,
+                  position_error=0.5)]  # fmt: skip
+    errors = trials.trial_errors(pd.DataFrame(rows))
+    assert set(errors["controller"]) == {"learning"}  # one trial only: not drawn
+    assert (
+        errors[(errors["truth_surface"] == "snow") & (errors["trial"] == 3)]["position_error"].item()
+        == 0.02 / 27
+    )
+    kept = drawn_figure(monkeypatch, trials)
+    trials.trials_figure(pd.DataFrame(rows), tmp_path / "trials")
+    ax = kept[0].axes[0]
+    assert len([line for line in ax.get_lines() if line.get_label() in ("snow", "ice")]) == 2
+    assert_no_legend_covers_an_axes(kept[0])
