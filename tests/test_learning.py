@@ -134,4 +134,6 @@ def test_the_trials_stop_once_one_ends_within_tol(fig3_reference):
     on_nominal = trial_loops(fig3_reference, open_loop.Controller, nominal, options, 1e-4)
     on_heavier = trial_loops(fig3_reference, open_loop.Controller, heavier, options, 1e-4)
     assert len(on_nominal) == 1
-    assert len(on_heavier) == 2 and end_error(on_heavier[-1][0], on_heavier[-1][2], heavier) < 1e-4
+    assert (
+        len(on_heavier) == 2 and end_error(fig3_reference.problem.target, on_heavier[-1][2], heavier) < 1e-4
+    )

@@ -59,10 +59,10 @@ def build_controllers(reference: SampledReference, settings: dict) -> dict:
     return factories
 
 
-def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray) -> dict:
+def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray, target=None) -> dict:
     """Terminal and tracking errors, integrals, torques (peak, limit, saturation) and wall time of one
-    closed loop."""
-    target = reference.problem.target
+    closed loop; ``target``: the task's y_d where the reference aims elsewhere (a later trial)."""
+    target = reference.problem.target if target is None else target
     y = output(loop.x[-1], plant_p)
     reached = loop.t.size - 1
     pose = loop.x[:, :2] - reference.x[: reached + 1, :2]
@@ -122,7 +122,7 @@ def cell_rows(
                     "controller": name,
                     "trial": trial + 1,
                     "status": loop.status.name,
-                    **loop_metrics(trial_reference, loop, p),
+                    **loop_metrics(trial_reference, loop, p, problem.target),
                     "controller_failures": int(getattr(controller, "failures", 0)),
                     **learned_columns(controller, reference.sample_period),
                     "message": loop.message,

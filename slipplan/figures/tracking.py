@@ -43,11 +43,13 @@ KINDS = ("mass", "k_s", "c1", "eps", "load split")
 
 
 def controller_style(name: str) -> dict:
-    """The line style of controller ``name``: its colour by its place in the registry, the baseline dashed."""
-    names = list(CONTROLLERS)
-    place = names.index(name) if name in CONTROLLERS else len(names)
-    style = {"color": PALETTE[place % len(PALETTE)]}
-    return {**style, "linestyle": "--"} if name == BASELINE else style
+    """The line style of controller ``name``: the baseline grey and dashed, the others a colour each by
+    their place in the registry."""
+    if name == BASELINE:
+        return {"color": PALETTE[0], "linestyle": "--"}
+    names = [c for c in CONTROLLERS if c != BASELINE]
+    place = names.index(name) if name in names else len(names)
+    return {"color": PALETTE[1 + place % (len(PALETTE) - 1)]}
 
 
 def mismatch_order(name: str) -> tuple:
@@ -158,9 +160,14 @@ def _unplannable_note(table: pd.DataFrame) -> str:
     )
 
 
+def first_trial(table: pd.DataFrame) -> pd.DataFrame:
+    """The rows of each closed loop's first trial (the later ones are tracking_trials.png's)."""
+    return table[table["trial"] == 1] if "trial" in table else table
+
+
 def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
     """At a glance: controller x mismatch group, (a) the median and (b) the maximum terminal error."""
-    grids = overview_grids(table)
+    grids = overview_grids(first_trial(table))
     height = 2.3 + 0.5 * len(grids[0])
     fig, ax = new_figure(1, 2, width=13, height=height)
     fig.subplots_adjust(left=0.11, right=0.9, top=1 - 0.6 / height, bottom=1.45 / height, wspace=0.3)
@@ -184,7 +191,7 @@ def tracking_figure(table: pd.DataFrame, out_stem) -> list[str]:
 def tracking_detail_figure(table: pd.DataFrame, out_stem) -> list[str]:
     """One panel per controller: plan x mismatch, the noise-free terminal position error (log colour),
     the plannable cells framed."""
-    grids = matrix_grids(table)
+    grids = matrix_grids(first_trial(table))
     fig, ax = new_figure(len(grids), 1, width=13, height=4.4 * len(grids) + 0.8)
     fig.subplots_adjust(left=0.2, right=0.9, top=1 - 0.5 / fig.get_figheight(), bottom=0.06, hspace=0.55)
     norm = _norm(grids.values())

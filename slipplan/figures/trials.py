@@ -29,7 +29,7 @@ def trials_figure(table: pd.DataFrame, out) -> list[str]:
     errors = trial_errors(table)
     controllers = list(dict.fromkeys(errors["controller"])) or ["(none)"]
     fig, axes = new_figure(1, len(controllers), width=4.2 * len(controllers) + 2.0, height=4.2)
-    fig.subplots_adjust(left=0.1, right=0.78, top=0.88, bottom=0.24)
+    fig.subplots_adjust(left=0.12, right=0.7, top=0.88, bottom=0.26)
     for ax, name in zip(axes, controllers, strict=True):
         mine = errors[errors["controller"] == name]
         for surface in SURFACES:

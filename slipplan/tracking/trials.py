@@ -6,9 +6,13 @@ interval.  Trial j+1 drives a plan re-made from the start on that model: the rob
 x0 to the target in the plan's basis, warm-started from trial j's plan, brought to the sample grid
 with the same hold.  A controller that learns within a trial (``learning``) starts trial j+1 with
 the identified model as its nominal one.
-If the re-plan does not converge within the torque limit, trial j+1 drives trial j's plan again.
-The trials stop once one ends within the planner's tol of the target (|y(T) - y_d|): the later
-ones are not driven.  When the controller identified the ground itself, its last estimate names the
+If the re-plan does not converge within the torque limit, it is tried again from the task's own
+lambda0, and if that fails too, trial j+1 drives trial j's plan again.
+From trial 3 on, the re-made plan also aims past the target by what the trial before still missed
+(y_d - (y_j(T) - y_d) for the target of trial j: the classic ILC update of the aim), since trial
+j's plan was already made on an identified model and what it misses is what that model does not
+capture.  The trials stop once one ends within the planner's tol of the target (|y(T) - y_d|):
+the later ones are not driven.  When the controller identified the ground itself, its last estimate names the
 surface and only the refinement runs over the whole trial.
 """
 
@@ -46,44 +50,60 @@ def identified_model(reference: SampledReference, loop, named=None):
     return None if estimate.surface is None else learned_model(nominal, estimate)
 
 
-def next_reference(reference: SampledReference, loop, tol: float, named=None) -> SampledReference:
+def next_reference(reference: SampledReference, loop, tol: float, named=None, aim=None, start=None):
     """Trial j+1's reference from trial j's (``reference``) and its closed loop (module docstring);
-    ``named`` as :func:`identified_model`'s."""
+    ``named`` as :func:`identified_model`'s; ``aim``: the target the new plan aims at (None: the
+    reference's); ``start``: a second warm start (the task's own lambda0), tried where the plan
+    from trial j's does not converge within the torque limit."""
     model = identified_model(reference, loop, named)
     if model is None:
         return reference
-    problem = dataclasses.replace(reference.problem, model=model, lambda0=reference.lam, task=None)
+    target = reference.problem.target if aim is None else aim
+    problem = dataclasses.replace(reference.problem, model=model, task=None, target=target)
+    for lambda0 in (reference.lam, *([] if start is None else [start])):
+        new = _planned(dataclasses.replace(problem, lambda0=lambda0), reference, tol)
+        if new is not None:
+            return new
+    return reference
+
+
+def _planned(problem, reference: SampledReference, tol: float) -> SampledReference | None:
+    """The robust plan of ``problem`` on the reference's grid, or None if it does not converge within
+    the torque limit."""
     options = PlannerOptions(method="robust", tol=tol, simulation=reference.options)
     result = plan(problem, options, n_output=0)
     if not result.converged:
-        return reference
+        return None
     try:
         new = sample_plan(problem, result.lam, reference.sample_period, reference.hold, tol=tol,
                           options=reference.options)  # fmt: skip
     except RuntimeError:  # the sampled reference failed on the identified model
-        return reference
+        return None
     limit = reference.problem.model.robot.torque_limit
-    return new if float(np.max(np.abs(new.u))) <= limit else reference
+    return new if float(np.max(np.abs(new.u))) <= limit else None
 
 
 def trial_loops(reference: SampledReference, controller_of, plant, options, tol: float) -> list:
     """[(reference, controller, closed loop)] of ``options.trials`` trials (module docstring).
 
     ``controller_of(reference)`` builds a trial's controller on its reference."""
-    out = []
+    out, target, aim, start = [], reference.problem.target, None, reference.problem.lambda0
     for trial in range(options.trials):
         if trial:
             _, last, loop = out[-1]
+            if trial > 1:  # the plan was made on an identified model: what it still misses, it aims past
+                aim = reference.problem.target - (output(loop.x[-1], plant.pack()) - target)
             estimates = getattr(last, "estimates", None)
-            reference = next_reference(reference, loop, tol, estimates[-1] if estimates else None)
+            named = estimates[-1] if estimates else None
+            reference = next_reference(reference, loop, tol, named, aim, start)
         controller = controller_of(reference)
         loop = closed_loop(reference, controller, plant, options)
         out.append((reference, controller, loop))
-        if end_error(reference, loop, plant) < tol:  # it got there: the trials stop
+        if end_error(target, loop, plant) < tol:  # it got there: the trials stop
             break
     return out
 
 
-def end_error(reference: SampledReference, loop, plant) -> float:
+def end_error(target: np.ndarray, loop, plant) -> float:
     """|y(T) - y_d| of a closed loop (the measured end pose; noise-free: the true one)."""
-    return float(np.linalg.norm(output(loop.x[-1], plant.pack()) - reference.problem.target))
+    return float(np.linalg.norm(output(loop.x[-1], plant.pack()) - target))
