@@ -44,7 +44,7 @@ from slipplan.validation import LIMITS
 MASS_RANGE = (0.5, 2.0)  # the mass factor of every estimate stays in this range
 FACTOR_RANGE = (0.2, 5.0)  # the refinement's factors relative to the bank's surface and mass
 K_S_RANGE = (0.5, 0.999)  # the refined k_s stays here (below 1: room for its forward difference)
-REGULARISATION = 1e-8  # (m/s)^2 per unit log-factor^2 (mass: per unit factor^2)
+REGULARISATION = 1e-7  # (m/s)^2 per unit log-factor^2 (mass: per unit factor^2)
 RELATIVE_STEP = 1e-4  # of each forward difference
 
 
