@@ -6,8 +6,10 @@ comes from here.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from slipplan.analysis.paper import TABLE3
@@ -82,12 +84,15 @@ def tracking_headline(t: pd.DataFrame) -> str:
         for n, v in by_trial.items()
     }
     noisy_learned = learned[learned["noisy"]]["position_error"]
+    walls = [r["wall_s"] for log in trials["replan_log"] for r in json.loads(log) if r["status"] != "kept"]
     wall = t[t["controller"] == "nmpc"]["step_wall_p95_ms"]
     return "\n".join(lines) + (
         f"\nwithin 2 cm on the plannable other-surface cells: {counts}"
         f"\nlearning by trial (noise-free plannable): {trial_line}"
         f"\nlearning, noisy plannable: {int((noisy_learned < 0.03).sum())} of {noisy_learned.size}"
         f" within 3 cm, max {noisy_learned.max():.2g}"
+        f"\nre-plans (replan_log): {len(walls)}, wall p95 {np.percentile(walls, 95):.3g} s,"
+        f" max {max(walls):.3g} s"
         f"\nzero-order hold u(t_k), no feedback: {zoh.min():.3g}-{zoh.max():.3g} m"
         f"\nnmpc p95 wall per sample: median over runs {wall.median():.3g} ms, max {wall.max():.3g} ms"
         f"\nstatus: {t['status'].value_counts().to_dict()}"
