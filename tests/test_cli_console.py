@@ -162,16 +162,19 @@ def test_make_clean_removes_the_report():
 @pytest.mark.e2e
 def test_an_interrupted_multirun_ends_in_one_line_and_the_same_command_resumes(tmp_path):
     """Ctrl-C (SIGINT to the process group) once the first run is stored, then the same command."""
-    # the first run converges in ~20 iterations of 50 % steps; the second, of 2 % steps, needs ~600:
-    # it is still running when the signal comes
-    runs = ["experiment=fig3", "planner.max_iter=600", "n_output=11", f"output_root={tmp_path}"]
-    args = ["-m", "planner.decay=[0.5,null],[0.02,null]", *runs]
+    # the first run converges in ~20 iterations of 50 % steps; the second, of 0.5 % steps, needs
+    # ~1,800 (seconds of work): it is still running when the signal comes, also on a loaded machine
+    runs = ["experiment=fig3", "planner.max_iter=5000", "n_output=11", f"output_root={tmp_path}"]
+    args = ["-m", "planner.decay=[0.5,null],[0.005,null]", *runs]
     first = tmp_path / run_id(_compose("planner.decay=[0.5,null]", *runs[:-1]))
     proc = subprocess.Popen([str(BIN / "slipplan"), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)  # fmt: skip
     deadline = time.monotonic() + 120
     while not (first / "summary.parquet").exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
+    # the summary is the stored run's last file; the run is counted once the command has reported it,
+    # a few statements later: the signal waits for that (the second run has seconds of work left)
+    time.sleep(0.5)
     os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

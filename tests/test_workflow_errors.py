@@ -38,7 +38,7 @@ def test_a_typo_in_tracking_set_is_one_line_before_any_job_and_keeps_the_stored_
     assert errors == [
         "slipplan: invalid config: matrix.seed: no such setting; did you mean 'seeds'? (settings: "
         "controllers, surfaces, mass_factor, lateral_attenuation, c1_factor, contact_speed_eps, "
-        "position_noise, heading_noise, seeds)"
+        "position_noise, heading_noise, seeds, trials)"
     ]
     assert "Traceback" not in out and "CalledProcessError" not in out and "localrule" not in out
     assert not (work / "logs").exists() and not (work / "results/runs").exists()  # no job started

@@ -103,7 +103,11 @@ def app(cfg: DictConfig) -> None:
     console.set_console(bool(cfg.verbose))  # after Hydra configured this job's logging
     console.SESSION.strict = bool(cfg.strict)
     console.SESSION.multirun = HydraConfig.get().mode == RunMode.MULTIRUN
-    run_or_skip(_spec_or_exit(cfg), Path(cfg.output_root))
+    try:
+        run_or_skip(_spec_or_exit(cfg), Path(cfg.output_root))
+    except Exception:  # Ctrl-C that compiled code turned into an error (numba's SystemError) is Ctrl-C
+        console.stop_if_interrupted()
+        raise
 
 
 def _preflight(argv: list[str]) -> None:
