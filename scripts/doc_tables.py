@@ -73,30 +73,41 @@ def tracking_headline(t: pd.DataFrame) -> str:
         within = clean[surface & (clean["controller"] == c)]["position_error"]
         counts[c] = f"{int((within < 0.02).sum())} of {within.size}"
     zoh = t.drop_duplicates("plan_run_id")["left_hold_error"]
-    learned = trials[(trials["controller"] == "learning") & trials["plannable"].astype(bool)]
-    by_trial = {}
-    for _, rows in learned[~learned["noisy"]].groupby(["plan_run_id", "perturbation"]):
-        ordered = rows.sort_values("trial")["position_error"].to_numpy()
-        for n in (1, 2, 3):  # a cell whose trials stopped keeps its last one
-            by_trial.setdefault(n, []).append(ordered[min(n, ordered.size) - 1])
-    trial_line = {
-        n: f"{sum(e < 1e-3 for e in v)} of {len(v)} within 1 mm, max {max(v):.2g}"
-        for n, v in by_trial.items()
-    }
-    noisy_learned = learned[learned["noisy"]]["position_error"]
-    walls = [r["wall_s"] for log in trials["replan_log"] for r in json.loads(log) if r["status"] != "kept"]
     wall = t[t["controller"] == "nmpc"]["step_wall_p95_ms"]
     return "\n".join(lines) + (
         f"\nwithin 2 cm on the plannable other-surface cells: {counts}"
-        f"\nlearning by trial (noise-free plannable): {trial_line}"
-        f"\nlearning, noisy plannable: {int((noisy_learned < 0.03).sum())} of {noisy_learned.size}"
-        f" within 3 cm, max {noisy_learned.max():.2g}"
-        f"\nre-plans (replan_log): {len(walls)}, wall p95 {np.percentile(walls, 95):.3g} s,"
-        f" max {max(walls):.3g} s"
+        f"{learning_lines(trials)}"
         f"\nzero-order hold u(t_k), no feedback: {zoh.min():.3g}-{zoh.max():.3g} m"
         f"\nnmpc p95 wall per sample: median over runs {wall.median():.3g} ms, max {wall.max():.3g} ms"
         f"\nstatus: {t['status'].value_counts().to_dict()}"
     )
+
+
+def learning_lines(t: pd.DataFrame) -> str:
+    """The learning controller's lines: its plannable cells by trial (a cell whose trials stopped keeps
+    its last one), its noisy cells and the wall time of its re-plans ("" without learning rows)."""
+    if "trial" not in t or "replan_log" not in t:
+        return ""
+    learned = t[(t["controller"] == "learning") & t["plannable"].astype(bool)]
+    by_trial = {}
+    for _, rows in learned[~learned["noisy"]].groupby(["plan_run_id", "perturbation"]):
+        ordered = rows.sort_values("trial")["position_error"].to_numpy()
+        for n in (1, 2, 3):
+            by_trial.setdefault(n, []).append(ordered[min(n, ordered.size) - 1])
+    trials = {
+        n: f"{sum(e < 1e-3 for e in v)} of {len(v)} within 1 mm, max {max(v):.2g}"
+        for n, v in by_trial.items()
+    }
+    noisy = learned[learned["noisy"]]["position_error"]
+    walls = [r["wall_s"] for log in t["replan_log"] for r in json.loads(log) if r["status"] != "kept"]
+    out = f"\nlearning by trial (noise-free plannable): {trials}"
+    if noisy.size:
+        within = int((noisy < 0.03).sum())
+        out += f"\nlearning, noisy plannable: {within} of {noisy.size} within 3 cm, max {noisy.max():.2g}"
+    if walls:
+        p95 = np.percentile(walls, 95)
+        out += f"\nre-plans (replan_log): {len(walls)}, wall p95 {p95:.3g} s, max {max(walls):.3g} s"
+    return out
 
 
 def main() -> None:
