@@ -140,6 +140,7 @@ class Controller:
         self.estimates: list = []  # the estimate at each sample
         self.last_start = -(10**9)
         self.undone = 0  # nmpc steps the guard undid
+        self._errors: dict = {}  # (controller, sample, coefficients, model, state) -> predicted miss
 
     @property
     def failures(self) -> int:
@@ -215,7 +216,16 @@ class Controller:
         return u + self.hold_offset[local_k]
 
     def _remaining_error(self, k: int, x: np.ndarray) -> float:
-        """|y(T) - y_d| of the current plan's coefficients from state ``x`` at sample k, learned model."""
+        """|y(T) - y_d| of the current plan's coefficients from state ``x`` at sample k, learned model
+        (once per sample and coefficients: the guard and the re-plan check ask for the same one)."""
+        key = (id(self.inner), k, self.inner.lam.tobytes(), self.inner.p.tobytes(), x.tobytes())
+        if key not in self._errors:
+            if len(self._errors) > 8:  # a few per sample: the older samples' are never asked again
+                self._errors.clear()
+            self._errors[key] = self._predicted_error(k, x)
+        return self._errors[key]
+
+    def _predicted_error(self, k: int, x: np.ndarray) -> float:
         inner = self.inner
         times = inner.reference.t[k - self.offset :]
         if times.size < 2:
