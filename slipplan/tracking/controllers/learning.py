@@ -53,6 +53,7 @@ from slipplan.tracking import replan as replanning
 from slipplan.tracking.controllers import nmpc
 from slipplan.tracking.identification import Identifier, Interval, learned_model
 from slipplan.validation import Interval as Bound
+from slipplan.validation import check_fields
 
 LABEL = "learning"  # as the figures and tables print it
 STATELESS = False
@@ -84,8 +85,6 @@ class Settings(nmpc.Settings):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        from slipplan.validation import check_fields
-
         check_fields("controller", self, BOUNDS)
 
 
