@@ -17,6 +17,7 @@ from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.reference import sample_plan
 from slipplan.tracking.trials import end_error, next_reference, trial_loops
 from slipplan.tracking.truth import Mismatch, true_model
+from tests.conftest import paper_problem
 
 TS = 0.05
 
@@ -40,7 +41,7 @@ def test_identification_recovers_a_table2_surface_from_its_own_simulated_measure
     within 5 % of its peak friction) and the mass factor is 1 within 1 %."""
     truth = true_model(fig3_reference.problem.model, Mismatch(surface=surface))
     loop = closed_loop(fig3_reference, open_loop.Controller(fig3_reference), truth, TrackingOptions())
-    identifier = Identifier(fig3_reference.problem.model, TS, fig3_reference.options, 4, 1e-12)
+    identifier = Identifier(fig3_reference.problem.model, TS, fig3_reference.options, 4, 1e-12, 1000)
     named_at = None
     for k in range(1, loop.u.shape[0]):
         estimate = identifier.update(Interval(loop.x[k - 1], loop.u[k - 1], loop.x[k]))
@@ -79,6 +80,32 @@ def test_a_replans_new_torques_start_exactly_replan_delay_samples_after_it_was_s
     assert controller.switches[0] == first.sample + delay
     np.testing.assert_array_equal(loop.u[first.sample : first.effective], controller.committed[0])
     assert end_miss(loop, fig3_reference, truth) < 0.02
+
+
+@pytest.fixture(scope="module")
+def case_2a_reference():
+    """Table 3 case 2(a)'s plan (5 m in 2 s, torques up to 2.85 N m of the 3 N m limit), sampled."""
+    problem, options = paper_problem("table3_2a")
+    lam = plan(problem, options, n_output=0).lam
+    return sample_plan(problem, lam, TS, tol=options.tol, options=options.simulation)
+
+
+@pytest.mark.parametrize("mass_factor", [0.9, 1.1])
+def test_with_the_mass_10_percent_off_on_its_own_surface_the_learning_controller_ends_within_1_mm(
+    case_2a_reference, mass_factor
+):
+    """The hardest of the paper plans for it: near the torque limit, where a refinement fitted over the
+    last few intervals only (memory 4) traded the mass against the curve's shape and ended 1.2-1.3 mm
+    off.  Over the whole motion the refinement finds the mass within 0.1 % and the peak friction within
+    1 %."""
+    truth = true_model(case_2a_reference.problem.model, Mismatch(mass_factor=mass_factor))
+    controller = learning.Controller(case_2a_reference)
+    loop = closed_loop(case_2a_reference, controller, truth, TrackingOptions())
+    estimate = controller.identifier.estimate
+    assert end_miss(loop, case_2a_reference, truth) < 1e-3
+    assert estimate.mass_factor == pytest.approx(mass_factor, rel=1e-3)
+    assert estimate.peak_friction == pytest.approx(truth.surface.peak_friction, rel=0.01)
+    assert np.max(np.abs(loop.u)) <= truth.robot.torque_limit
 
 
 def test_the_trial_errors_fall_on_a_mass_mismatch(fig3_reference):

@@ -15,7 +15,9 @@ is speeds(x_j) minus the predicted speeds.
     ``excitation`` per interval.  Until then the estimate holds (at the start: the nominal model).
     Once it has named the same surface over a whole window, the bank is settled: its decision is
     kept, and only (b) goes on.
-(b) **The refinement**: from the named surface and its mass, the same windowed least squares on
+(b) **The refinement**: from the named surface and its mass, the same least squares, over the last
+    ``memory`` intervals (the ground of one motion does not change: the learning controller keeps
+    1000, every interval of the paper's motions), on
     four log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the
     peak slip is ~ 1/c2), the mass factor, and a factor of the lateral attenuation k_s (Eq. 3),
     regularised toward the bank's values and bounded (kappa, gamma to :data:`FACTOR_RANGE`, the
@@ -191,8 +193,9 @@ class Identifier:
     """(a), then (b) of the module docstring: the estimate after every measured interval."""
 
     def __init__(self, nominal: SlipModel, ts: float, options: IntegratorOptions, window: int,
-                 excitation: float) -> None:  # fmt: skip
+                 excitation: float, memory: int) -> None:  # fmt: skip
         self.ts, self.options, self.window, self.excitation = ts, options, window, excitation
+        self.memory = memory
         self.names = tuple(SURFACES)
         self.models = [dataclasses.replace(nominal, surface=SURFACES[n]) for n in self.names]
         self.packed = [_mass_packed(m) for m in self.models]
@@ -254,7 +257,7 @@ class Identifier:
         """(b) afresh from surface i: the whole window linearised at the bank's mass."""
         prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0]), 0.0])
         lo, hi = _curve_bounds(self.models[i])
-        curve = WindowFit(self.window, prior, lo, hi)
+        curve = WindowFit(self.memory, prior, lo, hi)
         packed = _curve_packed(self.models[i])
         for interval in self.intervals:
             term = self._linearised(packed, curve.theta, self.models[i], interval)

@@ -41,7 +41,7 @@ def identified_model(reference: SampledReference, loop, named=None):
     if n < 2:
         return None
     nominal = reference.problem.model
-    identifier = Identifier(nominal, reference.sample_period, reference.options, n - 1, EXCITATION)
+    identifier = Identifier(nominal, reference.sample_period, reference.options, n - 1, EXCITATION, n - 1)
     if named is not None and named.surface is not None:
         identifier.settle_on(named.surface, named.mass_factor)
     for k in range(1, n):

@@ -5,8 +5,8 @@ At each sample t_k, with the state measured at t_j (j <= k):
 1. **Identify.** The last measured interval goes to :class:`slipplan.tracking.identification.Identifier`:
    a bank of the seven Table 2 curves, each with its own fitted mass, scored over the last
    ``window`` intervals, names a surface once the scores tell them apart (``excitation``); a
-   regularised fit then refines the curve's scale, its shape and the mass.  Until a surface is
-   named the estimate holds (at the start: the nominal model).
+   regularised fit over the last ``memory`` intervals then refines the curve's scale, its shape and
+   the mass.  Until a surface is named the estimate holds (at the start: the nominal model).
 2. **Drive.** The plan's own held torques are applied open loop while the learned model predicts
    that they end within ``replan_threshold`` of the target: before the ground is identified (nmpc
    on a wrong model is what carries a robot off its plan), and after, where the plan still does
@@ -61,6 +61,7 @@ TRIALS = True  # it learns across trials (tracking.trials): slipplan.tracking.tr
 BOUNDS = {
     **nmpc.BOUNDS,
     "window": Bound(2, 1000, integer=True),  # intervals the bank scores
+    "memory": Bound(2, 1e5, integer=True),  # intervals the refinement fits
     "excitation": Bound(0.0, 1.0),  # (m/s)^2 per interval: the score gap that names a surface
     "replan_threshold": Bound(0.0, 1e3),  # m: a predicted miss beyond this starts a re-plan
     "replan_delay": Bound(1, 1e4, integer=True),  # samples from a re-plan's start to its torques
@@ -75,6 +76,7 @@ BOUNDS = {
 class Settings(nmpc.Settings):
     tail_samples: int = 0  # nmpc's held tail off: near T it asks for torques past the motors' limit
     window: int = 4
+    memory: int = 1000
     excitation: float = 1e-12
     replan_threshold: float = 0.02
     replan_delay: int = 2
@@ -89,8 +91,7 @@ class Settings(nmpc.Settings):
 
 
 def _nmpc_settings(settings: Settings) -> nmpc.Settings:
-    names = [f.name for f in dataclasses.fields(nmpc.Settings)]
-    return nmpc.Settings(**{n: getattr(settings, n) for n in names})
+    return nmpc.Settings(**{f.name: getattr(settings, f.name) for f in dataclasses.fields(nmpc.Settings)})
 
 
 def hold_offset(reference) -> np.ndarray:
@@ -121,13 +122,12 @@ class Controller:
         self.limit = self.nominal.robot.torque_limit
         self.ts, n = reference.sample_period, reference.n_samples
         self.identifier = Identifier(
-            self.nominal, self.ts, reference.options, settings.window, settings.excitation
+            self.nominal, self.ts, reference.options, settings.window, settings.excitation, settings.memory
         )
         self.inner, self.offset = nmpc.Controller(reference, _nmpc_settings(settings)), 0
         self.hold_offset = hold_offset(reference)
         self.open_torques: np.ndarray | None = reference.u  # until identified: the plan, open loop
-        self.open_start = 0
-        self.retired_failures = 0
+        self.open_start = self.retired_failures = 0
         self.measured: dict[int, np.ndarray] = {}  # sample -> the filtered state
         self.reckoned: dict[int, np.ndarray] = {}  # ... with the dead-reckoned heading
         self.heading: dict[int, float] = {}
