@@ -131,8 +131,9 @@ class WindowFit:
         self.terms: deque = deque()  # per entry (P^T P, P^T c, c^T c) with c = r + P theta_e
         self.sums = [np.zeros((n, n)), np.zeros(n), 0.0]
 
-    def add(self, r: np.ndarray, p: np.ndarray) -> None:
-        c = r + p @ self.theta
+    def add(self, r: np.ndarray, p: np.ndarray, at: np.ndarray | None = None) -> None:
+        """One more entry: r and P taken at theta = ``at`` (None: this fit's own theta)."""
+        c = r + p @ (self.theta if at is None else at)
         term = (p.T @ p, p.T @ c, float(c @ c))
         self.terms.append(term)
         self.sums = [s + t for s, t in zip(self.sums, term, strict=True)]
@@ -203,7 +204,8 @@ class Identifier:
         self.bank = [WindowFit(window, one, lo, hi) for _ in self.names]
         self.intervals: deque = deque(maxlen=window)
         self.named: int | None = None
-        self.curve: WindowFit | None = None
+        self.curve: WindowFit | None = None  # (b) over the bank's window: where each interval is linearised
+        self.remembered: WindowFit | None = None  # (b) over ``memory`` intervals: the estimate
         self.agreed = 0  # consecutive updates that named the same surface
         s = nominal.surface
         self.estimate = Estimate(None, s.c1, s.c2, s.c3, 1.0, 0.0)
@@ -215,7 +217,7 @@ class Identifier:
         self.intervals.clear()
         self._start_curve(i)
         self.agreed = self.window
-        self.estimate = _curve_estimate(self.models[i], self.curve.theta, name, self.estimate.excitation)
+        self.estimate = _curve_estimate(self.models[i], self.remembered.theta, name, self.estimate.excitation)
 
     def _linearised(self, packed, theta, model, interval):
         return linearised(packed, theta, model, interval, self.ts, self.options)
@@ -229,7 +231,7 @@ class Identifier:
             if self._refresh_curve(interval) is not None:
                 self.intervals.append(interval)
                 name, gap = self.names[self.named], self.estimate.excitation
-                self.estimate = _curve_estimate(self.models[self.named], self.curve.theta, name, gap)
+                self.estimate = _curve_estimate(self.models[self.named], self.remembered.theta, name, gap)
             return self.estimate
         terms = [self._linearised(self.packed[i], fit.theta, self.models[i], interval)
                  for i, fit in enumerate(self.bank)]  # fmt: skip
@@ -250,26 +252,31 @@ class Identifier:
             return self.estimate
         if i == self.named and self._refresh_curve(interval) is None:
             return self.estimate
-        self.estimate = _curve_estimate(self.models[i], self.curve.theta, self.names[i], gap)
+        self.estimate = _curve_estimate(self.models[i], self.remembered.theta, self.names[i], gap)
         return self.estimate
 
     def _start_curve(self, i: int) -> bool:
         """(b) afresh from surface i: the whole window linearised at the bank's mass."""
         prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0]), 0.0])
         lo, hi = _curve_bounds(self.models[i])
-        curve = WindowFit(self.memory, prior, lo, hi)
+        curve, remembered = WindowFit(self.window, prior, lo, hi), WindowFit(self.memory, prior, lo, hi)
         packed = _curve_packed(self.models[i])
         for interval in self.intervals:
-            term = self._linearised(packed, curve.theta, self.models[i], interval)
+            at = curve.theta.copy()
+            term = self._linearised(packed, at, self.models[i], interval)
             if term is None:
                 return False
-            curve.add(*term)
-        self.named, self.curve = i, curve
+            curve.add(*term, at)
+            remembered.add(*term, at)
+        self.named, self.curve, self.remembered = i, curve, remembered
         return True
 
     def _refresh_curve(self, interval: Interval):
+        """One more interval for (b): linearised at the window's fit, added to both fits."""
         packed = _curve_packed(self.models[self.named])
-        term = self._linearised(packed, self.curve.theta, self.models[self.named], interval)
+        at = self.curve.theta.copy()
+        term = self._linearised(packed, at, self.models[self.named], interval)
         if term is not None:
-            self.curve.add(*term)
+            self.curve.add(*term, at)
+            self.remembered.add(*term, at)
         return term
