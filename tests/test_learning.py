@@ -95,16 +95,16 @@ def test_with_the_mass_10_percent_off_on_its_own_surface_the_learning_controller
     case_2a_reference, mass_factor
 ):
     """The hardest of the paper plans for it: near the torque limit, where a refinement fitted over the
-    last few intervals only (memory 4) traded the mass against the curve's shape and ended 1.2-1.3 mm
-    off.  Over the whole motion the refinement finds the mass within 0.1 % and the peak friction within
-    1 %."""
+    bank's 4 intervals only traded the mass against the curve's shape and ended 1.2-1.3 mm off.  Over
+    ``memory`` (8) intervals, from 0.5 s on the mass is within 1 % and the peak friction within 2 % at
+    every sample."""
     truth = true_model(case_2a_reference.problem.model, Mismatch(mass_factor=mass_factor))
     controller = learning.Controller(case_2a_reference)
     loop = closed_loop(case_2a_reference, controller, truth, TrackingOptions())
-    estimate = controller.identifier.estimate
     assert end_miss(loop, case_2a_reference, truth) < 1e-3
-    assert estimate.mass_factor == pytest.approx(mass_factor, rel=1e-3)
-    assert estimate.peak_friction == pytest.approx(truth.surface.peak_friction, rel=0.01)
+    after = controller.estimates[int(round(0.5 / TS)) :]
+    assert max(abs(e.mass_factor / mass_factor - 1) for e in after) < 0.01
+    assert max(abs(e.peak_friction / truth.surface.peak_friction - 1) for e in after) < 0.02
     assert np.max(np.abs(loop.u)) <= truth.robot.torque_limit
 
 

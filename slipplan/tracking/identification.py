@@ -15,14 +15,13 @@ is speeds(x_j) minus the predicted speeds.
     ``excitation`` per interval.  Until then the estimate holds (at the start: the nominal model).
     Once it has named the same surface over a whole window, the bank is settled: its decision is
     kept, and only (b) goes on.
-(b) **The refinement**: from the named surface and its mass, the same least squares, over the last
-    ``memory`` intervals (the ground of one motion does not change: the learning controller keeps
-    1000, every interval of the paper's motions), on
-    four log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the
-    peak slip is ~ 1/c2), the mass factor, and a factor of the lateral attenuation k_s (Eq. 3),
-    regularised toward the bank's values and bounded (kappa, gamma to :data:`FACTOR_RANGE`, the
-    mass to :data:`MASS_RANGE`, k_s to :data:`K_S_RANGE`), so that with little excitation the
-    estimate stays the bank's.
+(b) **The refinement**: from the named surface and its mass, the same least squares on four
+    log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the peak slip
+    is ~ 1/c2), the mass factor, and a factor of the lateral attenuation k_s (Eq. 3), regularised
+    toward the bank's values and bounded (kappa, gamma to :data:`FACTOR_RANGE`, the mass to
+    :data:`MASS_RANGE`, k_s to :data:`K_S_RANGE`), so that with little excitation the estimate
+    stays the bank's.  It is fitted twice: over the bank's window, where each new interval is
+    linearised, and over the last ``memory`` intervals, which is the estimate.
 
 The learned model (:func:`learned_model`) is the nominal model on the refined curve with the refined
 mass and k_s; the rest of it (the load split, epsilon) stays the nominal's.

@@ -76,7 +76,7 @@ BOUNDS = {
 class Settings(nmpc.Settings):
     tail_samples: int = 0  # nmpc's held tail off: near T it asks for torques past the motors' limit
     window: int = 4
-    memory: int = 1000
+    memory: int = 8
     excitation: float = 1e-12
     replan_threshold: float = 0.02
     replan_delay: int = 2
