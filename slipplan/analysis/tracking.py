@@ -30,6 +30,7 @@ from slipplan.planning.reachability import max_acceleration, out_of_reach
 from slipplan.tracking.controllers import CONTROLLERS
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.plant import PlantChoice, make_plant
 from slipplan.tracking.reference import SampledReference, held_error, sample_plan
 from slipplan.tracking.trials import trial_loops
 from slipplan.tracking.truth import Mismatch, true_model
@@ -85,19 +86,28 @@ def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray, target=
 
 
 def cell_rows(
-    reference: SampledReference, mismatch: Mismatch, options: TrackingOptions, factories: dict, plannable=None
+    reference: SampledReference,
+    mismatch: Mismatch,
+    options: TrackingOptions,
+    factories: dict,
+    plannable=None,
+    physics: PlantChoice = PlantChoice(),
 ):
     """The rows of one cell (one per controller, each driven) and the applied torques of each closed
     loop.  ``plannable``: the cell's plannable columns (:meth:`slipplan.analysis.plannable.Memo.columns`);
-    None: planned here, with the default planner options on the reference's integrator options."""
+    None: planned here, with the default planner options on the reference's integrator options.
+    ``physics``: the plant the controllers drive (the true model's robot and surface in it); the
+    reachability columns are the true model's."""
     problem = reference.problem
     plant = true_model(problem.model, mismatch)
     p = plant.pack()
+    driven = plant if physics.name == "slipplan" else make_plant(physics, plant, reference.options)
     if plannable is None:
         robust = PlannerOptions(simulation=reference.options)
         plannable = Memo().columns(problem, robust, mismatch)
     cell = {
-        "perturbation": mismatch.label(),
+        "perturbation": physics.label(mismatch),
+        **plant_columns(physics, driven),
         "truth_surface": mismatch.surface or problem.model.surface.name,
         "mass_factor": mismatch.mass_factor,
         "c1_factor": mismatch.c1_factor,
@@ -114,7 +124,7 @@ def cell_rows(
     rows, torques = [], []
     for name, factory in factories.items():
         for trial, (trial_reference, controller, loop) in enumerate(
-            _driven(name, factory, reference, plant, options)
+            _driven(name, factory, reference, driven, options)
         ):
             rows.append(
                 {
@@ -137,15 +147,28 @@ def cell_rows(
     return rows, torques
 
 
+def plant_columns(physics: PlantChoice, driven) -> dict:
+    """The plant a cell is driven on, and its floor's friction (MuJoCo's mu; NaN on slipplan's model)."""
+    return {"plant": physics.name, "plant_friction": float(getattr(driven, "friction", np.nan))}
+
+
 def track_plan(
-    spec, lam: np.ndarray, summary, matrix, options: TrackingOptions, settings: dict, cells=None, memo=None
+    spec,
+    lam: np.ndarray,
+    summary,
+    matrix,
+    options: TrackingOptions,
+    settings: dict,
+    cells=None,
+    memo=None,
+    physics: PlantChoice = PlantChoice(),
 ):
     """The rows and trajectories of every cell of ``matrix`` on one stored plan.
 
     ``spec``, ``lam`` and ``summary`` are the stored run's spec, plan and summary row; ``cells``
     (a list of (mismatch, options)), if given, replaces the matrix's cells; ``memo`` (a
     :class:`~slipplan.analysis.plannable.Memo`, by default one of its own) plans each mismatch's
-    plannability once.
+    plannability once; ``physics``: the plant every cell is driven on.
     """
     memo = Memo() if memo is None else memo
     reference = sample_plan(
@@ -171,7 +194,7 @@ def track_plan(
     ]
     for mismatch, opts in grid:
         plannable = memo.columns(spec.problem, spec.options, mismatch)
-        cell, loops = cell_rows(reference, mismatch, opts, factories, plannable)
+        cell, loops = cell_rows(reference, mismatch, opts, factories, plannable, physics)
         for row, (name, trial_reference, loop, controller) in zip(cell, loops, strict=True):
             row.update(plan_cols)
             trial = f"|trial {row['trial']}" if row["trial"] > 1 else ""
@@ -182,7 +205,7 @@ def track_plan(
         log.info(
             "%s, %s, %s: %s",
             summary["experiment"],
-            mismatch.label(),
+            physics.label(mismatch),
             f"seed {opts.seed}" if opts.noisy else "no noise",  # as the rows store it: seed -1
             ", ".join(f"{r['controller']} {r['position_error']:.2e} m" for r in cell),
         )

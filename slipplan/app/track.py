@@ -111,7 +111,13 @@ def _one(spec: TrackSpec) -> None:
     cells = [(spec.mismatch, spec.options)]
     try:
         rows, frames = track_plan(
-            *stored, None, spec.options, spec.settings_of(names), cells, plannability(spec.plannable_cache)
+            *stored,
+            None,
+            spec.options,
+            spec.settings_of(names),
+            cells,
+            plannability(spec.plannable_cache),
+            spec.plant,
         )
     except ConfigError as err:  # a value that does not fit the plan (a sample period that does not divide T)
         _exit_config(err)

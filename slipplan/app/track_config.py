@@ -24,7 +24,9 @@ from slipplan.app.config import ConfigError
 from slipplan.app.errors import did_you_mean
 from slipplan.model.surfaces import SURFACES
 from slipplan.tracking.controllers import CONTROLLERS
+from slipplan.tracking.mujoco.options import MujocoOptions
 from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.plant import PlantChoice
 from slipplan.tracking.truth import Mismatch
 from slipplan.validation import check, require
 
@@ -32,6 +34,9 @@ TOP_KEYS = ("plan", "output_root", "plannable_cache", "tracking", "truth", "cont
 MATRIX_KEYS = tuple(f.name for f in fields(Matrix))
 #: The sections that decide a closed loop's numbers (with its plan): their hash keys its directory.
 LOOP_SECTIONS = ("tracking", "truth", "controller")
+#: The ``truth`` keys of the plant (:class:`~slipplan.tracking.plant.PlantChoice`), besides the
+#: mismatch's; a loop on the default plant hashes neither, so adding them renamed no stored loop.
+PLANT_KEYS = ("plant", "mujoco")
 
 
 def controller_settings(name: str):
@@ -45,7 +50,7 @@ def register_track_configs() -> None:
     store = ConfigStore.instance()
     schema = {
         "tracking": asdict(TrackingOptions()),
-        "truth": asdict(Mismatch()),
+        "truth": {**asdict(Mismatch()), "plant": PlantChoice().name, "mujoco": asdict(MujocoOptions())},
         "matrix": {"controllers": list(CONTROLLERS)},
     }
     store.store(name="track_schema", node=schema)
@@ -65,6 +70,7 @@ class TrackSpec:
     output_root: str
     resolved: dict
     plannable_cache: str | None = None  # the directory of the cells' robust runs (None: kept in memory)
+    plant: PlantChoice = PlantChoice()
 
     def settings_of(self, names) -> dict:
         """Each named controller's default settings, this spec's own for its controller."""
@@ -74,6 +80,8 @@ class TrackSpec:
         """``<plan_run_id>-<controller>-<hash of the resolved tracking, truth and controller sections>``:
         the name of the closed loop's directory under ``output_root``."""
         loop = {k: self.resolved[k] for k in LOOP_SECTIONS}
+        if self.plant.name == "slipplan":  # the mujoco settings change nothing there
+            loop["truth"] = {k: v for k, v in loop["truth"].items() if k not in PLANT_KEYS}
         digest = hashlib.sha256(json.dumps(loop, sort_keys=True).encode()).hexdigest()[:10]
         return f"{plan_run_id}-{self.controller}-{digest}"
 
@@ -115,7 +123,7 @@ def to_track_spec(cfg) -> TrackSpec:
     require(name in CONTROLLERS, "controller.name", f"must be one of {tuple(CONTROLLERS)}, got {name!r}")
     settings = _section({"controller": controller}, "controller", controller_settings(name))
     options = _section(d, "tracking", TrackingOptions)
-    mismatch = _section(d, "truth", Mismatch)
+    mismatch, plant = truth_of(d)
     matrix_of(d)  # the matrix section is checked too, so that a typo there fails here
     out = d["output_root"]
     require(isinstance(out, str) and out.strip() != "", "output_root", f"must be a directory, got {out!r}")
@@ -125,7 +133,26 @@ def to_track_spec(cfg) -> TrackSpec:
         "plannable_cache",
         f"must be a directory or null, got {cache!r}",
     )
-    return TrackSpec(str(d["plan"]), name, settings, options, mismatch, out, d, cache)
+    return TrackSpec(str(d["plan"]), name, settings, options, mismatch, out, d, cache, plant)
+
+
+def truth_of(d: dict) -> tuple[Mismatch, PlantChoice]:
+    """The ``truth`` section as the mismatch and the plant (``truth.plant``, ``truth.mujoco.*``)."""
+    truth = d.get("truth") or {}
+    require(isinstance(truth, dict), "truth", f"must be a section of settings, got {truth!r}")
+    known = [f.name for f in fields(Mismatch)] + list(PLANT_KEYS)
+    extra = [k for k in truth if k not in known]
+    require(
+        not extra,
+        f"truth.{extra[0]}" if extra else "truth",
+        f"no such setting{did_you_mean(extra[0], known) if extra else ''} (settings: {', '.join(known)})",
+    )
+    mismatch = _section({"truth": {k: v for k, v in truth.items() if k not in PLANT_KEYS}}, "truth", Mismatch)
+    mujoco = _section({"truth.mujoco": truth.get("mujoco") or {}}, "truth.mujoco", MujocoOptions)
+    mujoco = MujocoOptions(**{k: tuple(v) if isinstance(v, list) else v for k, v in asdict(mujoco).items()})
+    plant = PlantChoice(truth.get("plant", "slipplan"), mujoco)
+    plant.check(mismatch)
+    return mismatch, plant
 
 
 def matrix_of(d: dict) -> Matrix:
@@ -203,6 +230,7 @@ def track_keys(section: str, overrides: list[str]) -> list[str]:
         return [f.name for f in fields(controller_settings(name))]
     return {
         "tracking": [f.name for f in fields(TrackingOptions)],
-        "truth": [f.name for f in fields(Mismatch)],
+        "truth": [f.name for f in fields(Mismatch)] + list(PLANT_KEYS),
+        "truth.mujoco": [f.name for f in fields(MujocoOptions)],
         "matrix": list(MATRIX_KEYS),
     }.get(section, [])

@@ -36,6 +36,7 @@ STRINGS = (
     "plan_experiment",
     "plan_surface",
     "perturbation",
+    "plant",
     "truth_surface",
     "controller",
     "status",

@@ -1,11 +1,13 @@
-"""The closed loop: a sampled controller driving the true model under a zero-order hold.
+"""The closed loop: a sampled controller driving a plant under a zero-order hold.
 
 At each t_k = k Ts the controller receives the measured state (the true state plus the
 options' pose noise, ``delay_samples`` late) and returns torques held over [t_k, t_k+1); the
-plant integrates the true model over the interval with the reference's integrator options
-(:func:`slipplan.simulation.sampled.held_step`: the tolerances, step budget and fallback of
-planning).  No applied torque exceeds :func:`torque_limit` (the nominal robot's motors, and
-``tracking.torque_limit`` where that is smaller): a controller's wish is clipped to it.  Every
+plant (:mod:`slipplan.tracking.plant`) gives the state at t_k+1.  A true model given as a
+:class:`~slipplan.model.params.SlipModel` is integrated over the interval with the reference's
+integrator options (:func:`slipplan.simulation.sampled.held_step`: the tolerances, step budget and
+fallback of planning); the MuJoCo plant simulates the robot there instead.  No applied torque
+exceeds :func:`torque_limit` (the nominal robot's motors, and ``tracking.torque_limit`` where
+that is smaller): a controller's wish is clipped to it.  Every
 applied torque is stored, so the run can be replayed open loop.
 """
 
@@ -20,8 +22,8 @@ import numpy as np
 from slipplan.model.dynamics import N_STATE
 from slipplan.model.params import P_HALF_AXLE, SlipModel
 from slipplan.simulation.augmented import INTEGRAL_NAMES
-from slipplan.simulation.sampled import held_step
 from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.plant import as_plant
 from slipplan.tracking.reference import SampledReference
 from slipplan.validation import require
 
@@ -30,7 +32,7 @@ class LoopStatus(enum.Enum):
     """How a closed-loop run ended; each value is its message."""
 
     completed = "The closed loop ran to T."
-    plant_failure = "The true model's integration failed; the run ends at the last sample it reached."
+    plant_failure = "The plant's simulation failed; the run ends at the last sample it reached."
 
 
 @dataclass
@@ -69,7 +71,8 @@ def torque_limit(reference: SampledReference, options: TrackingOptions) -> float
 def closed_loop(
     reference: SampledReference, controller, plant: SlipModel, options: TrackingOptions
 ) -> ClosedLoop:
-    """Drive ``plant`` from the plan's start with ``controller`` (built on ``reference``) to T.
+    """Drive ``plant`` (a plant, or a true model: :func:`slipplan.tracking.plant.as_plant`) from the
+    plan's start with ``controller`` (built on ``reference``) to T.
 
     The sample period is the reference's grid, which ``options.sample_period`` must be."""
     n, ts = reference.n_samples, reference.sample_period
@@ -78,7 +81,8 @@ def closed_loop(
         "tracking.sample_period",
         f"the reference is sampled at {ts:g} s, got {options.sample_period:g}",
     )
-    p = plant.pack()
+    plant = as_plant(plant, reference.options)
+    p = plant.model.pack()
     noise = measurement_noise(options, n, p[P_HALF_AXLE])
     x = np.empty((n + 1, N_STATE))
     x[0] = reference.problem.x0
@@ -87,6 +91,7 @@ def closed_loop(
     totals = dict.fromkeys(INTEGRAL_NAMES, 0.0)
     limit = torque_limit(reference, options)
     status, message, reached = LoopStatus.completed, LoopStatus.completed.value, n
+    plant.start(x[0])
     for k in range(n):
         measured[k] = x[k] + noise[k]
         j = max(k - options.delay_samples, 0)
@@ -95,7 +100,7 @@ def closed_loop(
         compute[k] = time.perf_counter() - start
         u[k] = np.clip(wanted, -limit, limit)
         saturated[k] = bool(np.any(u[k] != wanted))
-        step = held_step(plant, u[k], x[k], ts, options=reference.options, p=p)
+        step = plant.step(u[k], ts)
         if not step.success:
             status, reached = LoopStatus.plant_failure, k
             message = f"{LoopStatus.plant_failure.value} At t = {k * ts:g} s: {step.message}"

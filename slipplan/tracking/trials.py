@@ -27,6 +27,7 @@ from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions
 from slipplan.tracking.identification import Identifier, Interval, learned_model
 from slipplan.tracking.loop import closed_loop
+from slipplan.tracking.plant import as_plant
 from slipplan.tracking.reference import SampledReference, sample_plan
 
 EXCITATION = 1e-12  # (m/s)^2 per interval: as the learning controller's default
@@ -86,24 +87,26 @@ def _planned(problem, reference: SampledReference, tol: float) -> SampledReferen
 def trial_loops(reference: SampledReference, controller_of, plant, options, tol: float) -> list:
     """[(reference, controller, closed loop)] of ``options.trials`` trials (module docstring).
 
-    ``controller_of(reference)`` builds a trial's controller on its reference."""
+    ``controller_of(reference)`` builds a trial's controller on its reference; ``plant`` is a plant
+    or a true model (:func:`slipplan.tracking.plant.as_plant`)."""
+    model = as_plant(plant, reference.options).model  # the true model, for the output y = k(w)
     out, target, aim, start = [], reference.problem.target, None, reference.problem.lambda0
     for trial in range(options.trials):
         if trial:
             _, last, loop = out[-1]
             if trial > 1:  # the plan was made on an identified model: what it still misses, it aims past
-                aim = reference.problem.target - (output(loop.x[-1], plant.pack()) - target)
+                aim = reference.problem.target - (output(loop.x[-1], model.pack()) - target)
             estimates = getattr(last, "estimates", None)
             named = estimates[-1] if estimates else None
             reference = next_reference(reference, loop, tol, named, aim, start)
         controller = controller_of(reference)
         loop = closed_loop(reference, controller, plant, options)
         out.append((reference, controller, loop))
-        if end_error(target, loop, plant) < tol:  # it got there: the trials stop
+        if end_error(target, loop, model) < tol:  # it got there: the trials stop
             break
     return out
 
 
-def end_error(target: np.ndarray, loop, plant) -> float:
+def end_error(target: np.ndarray, loop, model) -> float:
     """|y(T) - y_d| of a closed loop (the measured end pose; noise-free: the true one)."""
-    return float(np.linalg.norm(output(loop.x[-1], plant.pack()) - target))
+    return float(np.linalg.norm(output(loop.x[-1], model.pack()) - target))

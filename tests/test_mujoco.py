@@ -1,0 +1,170 @@
+"""The MuJoCo plant (truth.plant=mujoco): its model, state map, agreement with slipplan, failures."""
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+import pytest
+
+from slipplan.app.track_config import composed_track, to_track_spec
+from slipplan.model.params import SlipModel
+from slipplan.model.surfaces import SURFACES
+from slipplan.planning.planner import plan
+from slipplan.simulation.sampled import held_step
+from slipplan.tracking.loop import LoopStatus, closed_loop
+from slipplan.tracking.mujoco.options import MujocoOptions
+from slipplan.tracking.mujoco.plant import MujocoPlant
+from slipplan.tracking.mujoco.state import from_x, to_x
+from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.plant import PlantChoice
+from slipplan.tracking.reference import sample_plan
+from tests.conftest import paper_problem
+
+pytest.importorskip("mujoco")
+
+#: The regime where neither physics slips much: dry asphalt (mu 1.17), torques of 0.2 N m.
+GENTLE = 0.2
+#: The agreement checks' tolerances (docs/tracking.md gives the measured figures).
+ACCELERATION_RTOL = 5e-3
+MANOEUVRE_ATOL = 0.01  # m, the end points of the slow manoeuvre (about 2.5 m of path)
+
+
+@functools.cache
+def plant(**options) -> MujocoPlant:
+    return MujocoPlant(SlipModel(), MujocoOptions(**options))
+
+
+def both(u_of, x0, n, ts=0.05):
+    """(slipplan's, MuJoCo's) states at the n + 1 samples under the held torques u_of(t_mid)."""
+    mj = plant()
+    mj.start(x0)
+    ours, theirs = [np.asarray(x0, dtype=float)], [np.asarray(x0, dtype=float)]
+    for k in range(n):
+        u = np.asarray(u_of((k + 0.5) * ts), dtype=float)
+        ours.append(held_step(SlipModel(), u, ours[-1], ts).x)
+        theirs.append(mj.step(u, ts).x)
+    return np.array(ours), np.array(theirs)
+
+
+def mean_acceleration(x: np.ndarray, column: int, ts: float = 0.05, skip: int = 2) -> float:
+    """The mean acceleration of x[:, column] after the first ``skip`` samples (the start-up)."""
+    return (x[-1, column] - x[skip, column]) / ((x.shape[0] - 1 - skip) * ts)
+
+
+def test_the_mapping_of_mujocos_state_to_x_round_trips():
+    mj = plant()
+    rng = np.random.default_rng(0)
+    l, r = SlipModel().robot.half_axle, SlipModel().robot.wheel_radius
+    for _ in range(20):
+        x = rng.normal(size=10)
+        x[2] = rng.uniform(-4 * math.pi, 4 * math.pi) * l  # headings beyond one turn
+        qpos, qvel = from_x(x, l, r, mj.rest)
+        np.testing.assert_allclose(to_x(qpos, qvel, l, r, x[2] / l + 0.3), x, rtol=0, atol=1e-12)
+        mj.start(x)  # and through MuJoCo's own data
+        np.testing.assert_allclose(mj.state(), x, rtol=0, atol=1e-12)
+
+
+def test_the_mjcf_robot_has_the_robot_configs_mass_and_wheel_inertia():
+    import mujoco
+
+    mj = plant()
+    m = mujoco.MjModel.from_xml_string(mj.xml)
+    robot = SlipModel().robot
+    assert m.body_subtreemass[m.body("chassis").id] == pytest.approx(robot.mass, rel=1e-12)
+    for wheel in ("wheel1", "wheel2"):
+        assert m.body_inertia[m.body(wheel).id][1] == pytest.approx(robot.wheel_inertia, rel=1e-12)
+    assert (m.nq, m.nv, m.nu) == (9, 8, 2)
+
+
+def test_mujoco_and_slipplan_agree_on_the_straight_line_acceleration_under_equal_torques():
+    ours, theirs = both(lambda t: (GENTLE, GENTLE), np.zeros(10), 10)
+    a_ours, a_theirs = mean_acceleration(ours, 5), mean_acceleration(theirs, 5)
+    assert a_ours > 0 and a_theirs == pytest.approx(a_ours, rel=ACCELERATION_RTOL)
+    assert np.max(np.abs(theirs[:, [1, 2, 6, 7]])) < 1e-9  # straight: no y, no turn
+
+
+def test_mujoco_and_slipplan_agree_on_the_yaw_acceleration_under_opposite_torques():
+    """The right wheel (1) forward, the left back: theta grows (counter-clockwise) in both."""
+    ours, theirs = both(lambda t: (GENTLE, -GENTLE), np.zeros(10), 10)
+    a_ours, a_theirs = mean_acceleration(ours, 7), mean_acceleration(theirs, 7)
+    assert a_ours > 0 and a_theirs == pytest.approx(a_ours, rel=ACCELERATION_RTOL)
+    assert np.max(np.abs(theirs[:, [0, 1, 5, 6]])) < 1e-5  # a spin on the spot
+
+
+def test_mujoco_and_slipplan_end_a_slow_fig3_like_manoeuvre_within_a_centimetre():
+    """Forward, turning left then right (4 s, about 2.5 m): the two end points within MANOEUVRE_ATOL."""
+
+    def u_of(t):
+        turn = 0.25 * GENTLE * math.sin(math.pi * t / 2.0)
+        return (GENTLE + turn, GENTLE - turn)
+
+    ours, theirs = both(u_of, np.zeros(10), 80)
+    assert np.hypot(*ours[-1, :2]) > 2.0
+    assert np.hypot(*(ours[-1, :2] - theirs[-1, :2])) < MANOEUVRE_ATOL
+    assert theirs[-1, 2] == pytest.approx(ours[-1, 2], abs=0.01 * SlipModel().robot.half_axle)
+
+
+def test_the_floors_friction_is_the_surfaces_burckhardt_peak_or_the_explicit_one():
+    snow = dataclasses.replace(SlipModel(), surface=SURFACES["snow"])
+    assert MujocoPlant(snow).friction == pytest.approx(SURFACES["snow"].peak_friction)
+    assert MujocoPlant(snow, MujocoOptions(friction=0.5)).friction == 0.5
+    assert 'friction="0.5 0 0"' in MujocoPlant(snow, MujocoOptions(friction=0.5)).xml
+
+
+class _Crazy:
+    """A controller that asks for 10 kN m on both wheels at every sample."""
+
+    def control(self, k, j, x):
+        return np.array([1e4, 1e4])
+
+
+def test_a_mujoco_simulation_that_goes_unstable_ends_the_loop_with_plant_failure_and_a_message():
+    problem, options = paper_problem("fig3")
+    lam = plan(problem, options, n_output=0).lam
+    robot = dataclasses.replace(problem.model.robot, torque_limit=1e4)  # the motors give what it asks
+    problem = dataclasses.replace(problem, model=dataclasses.replace(problem.model, robot=robot))
+    reference = sample_plan(problem, lam, 0.05, "left")
+    loop = closed_loop(reference, _Crazy(), MujocoPlant(problem.model), TrackingOptions())
+    assert loop.status is LoopStatus.plant_failure
+    assert "MuJoCo" in loop.message and loop.message.startswith(LoopStatus.plant_failure.value)
+    assert loop.t.size == loop.x.shape[0] < reference.t.size and np.all(np.isfinite(loop.x))
+
+
+@pytest.mark.parametrize(
+    "setting, key",
+    [
+        ("truth.mujoco.frction=1", "truth.mujoco.frction"),
+        ("truth.mujoco.timestep=1", "truth.mujoco.timestep"),
+        ("truth.mujoco.cone=round", "truth.mujoco.cone"),
+        ("truth.mujoco.solref=[0.001,1]", "truth.mujoco.solref"),
+        ("truth.mujoco.solimp=[0.9,0.95]", "truth.mujoco.solimp"),
+        ("truth.mujoco.caster_load=0.9", "truth.mujoco.caster_load"),
+        ("truth.plant=bullet", "truth.plant"),
+    ],
+)
+def test_a_bad_mujoco_key_exits_2_with_its_name(setting, key, capsys):
+    from slipplan.app.track import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["plan=fig3", "truth.plant=mujoco", setting])
+    assert exit_.value.code == 2
+    assert key in capsys.readouterr().err
+
+
+def test_a_truth_key_mujoco_has_no_counterpart_of_is_refused_on_the_mujoco_plant(capsys):
+    from slipplan.app.track import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["plan=fig3", "truth.plant=mujoco", "truth.lateral_attenuation=0.9"])
+    assert exit_.value.code == 2
+    assert "truth.lateral_attenuation" in capsys.readouterr().err
+
+
+def test_the_default_plant_renames_no_stored_loop_and_the_mujoco_plant_does():
+    default = to_track_spec(composed_track(["plan=fig3"]))
+    mujoco = to_track_spec(composed_track(["plan=fig3", "truth.plant=mujoco"]))
+    assert default.plant == PlantChoice() and mujoco.plant == PlantChoice("mujoco")
+    without = {k: v for k, v in default.resolved["truth"].items() if k not in ("plant", "mujoco")}
+    old = dataclasses.replace(default, resolved={**default.resolved, "truth": without})
+    assert default.loop_id("run") == old.loop_id("run") != mujoco.loop_id("run")
