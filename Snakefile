@@ -4,12 +4,14 @@
 # which runs each job makes and what each figure reads is planned in slipplan/app/dag.py.
 import os
 from pathlib import Path
+import shlex
 import sys
 
 from slipplan.app import dag
 from slipplan.app.config import ConfigError
 from slipplan.app.resume import record_owner
 from slipplan.app.store import CHUNK_FILES, TRACKING_FILES  # what a stored chunk of a sweep, and of the matrix, holds
+from slipplan.app.track_matrix import MUJOCO_CASES, MUJOCO_MATRIX
 from slipplan.app.workflow import CONF_DIR
 from slipplan.figures.runs import FIGURE_RUNS
 
@@ -352,3 +354,78 @@ rule tracking_figures:
 if workflow.is_main_process:
     for message in dag.resume(PLAN, workflow.rules, dry_run=workflow.dryrun):
         print(message, file=sys.stderr)
+
+
+# --- closed-loop tracking in MuJoCo: every paper plan at its own mu and c1 x0.9, x1.1, every controller ----
+# (the overrides of conf/track.yaml are MUJOCO_MATRIX of slipplan/app/track_matrix.py), in two chunks
+MUJOCO_CHUNKS = 2
+
+
+rule tracking_mujoco:
+    input:
+        "results/tracking_mujoco.parquet",
+        "paper_figures/tracking_mujoco.png",
+
+
+rule tracking_mujoco_chunk:
+    input:
+        [f"{d}/{f}" for d in PLAN.plan_dirs for f in ("summary.parquet", "config.yaml")],
+        str(CONF_DIR / "track.yaml"),
+    output:
+        [f"results/tracking_mujoco/chunks/{{chunk}}/{f}" for f in TRACKING_FILES],
+    log:
+        "logs/tracking_mujoco/chunk_{chunk}.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+        chunks=MUJOCO_CHUNKS,
+        plans=" ".join(PLAN.plan_dirs),
+        overrides=" ".join(f"--set {shlex.quote(o)}" for o in MUJOCO_MATRIX),
+    shell:
+        logged(
+            "{params.bin}/slipplan-track --matrix --chunk {wildcards.chunk} --chunks {params.chunks} {params.overrides} "
+            "--out results/tracking_mujoco/chunks/{wildcards.chunk} {params.plans}"
+        )
+
+
+rule tracking_mujoco_table:
+    input:
+        tables=expand("results/tracking_mujoco/chunks/{chunk}/tracking.parquet", chunk=range(MUJOCO_CHUNKS)),
+        trajectories=expand("results/tracking_mujoco/chunks/{chunk}/trajectories.parquet", chunk=range(MUJOCO_CHUNKS)),
+    output:
+        table="results/tracking_mujoco.parquet",
+        trajectories="results/tracking_mujoco/trajectories.parquet",
+    log:
+        "logs/tracking_mujoco/table.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+    shell:
+        logged(
+            "({params.bin}/slipplan-aggregate summary --out {output.trajectories} {input.trajectories} && "
+            "{params.bin}/slipplan-aggregate summary --out {output.table} {input.tables})"
+        )
+
+
+rule tracking_mujoco_figure:
+    input:
+        table="results/tracking_mujoco.parquet",
+        trajectories="results/tracking_mujoco/trajectories.parquet",
+        code=FIGURE_CODE,
+    output:
+        "paper_figures/tracking_mujoco.png",
+        "paper_figures/tracking_mujoco.pdf",
+    log:
+        "logs/figures/tracking_mujoco.log",
+    conda:
+        "envs/slipplan.yaml"
+    params:
+        bin=BIN,
+        case=shlex.quote(MUJOCO_CASES),
+    shell:
+        logged(
+            "{params.bin}/slipplan-figure tracking_paths --table {input.table} --trajectories {input.trajectories} "
+            "--case {params.case} --out paper_figures/tracking_mujoco"
+        )

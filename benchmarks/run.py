@@ -181,6 +181,31 @@ def tracking_figures() -> dict[str, float]:
     }
 
 
+def mujoco_figures() -> dict[str, float]:
+    """One 50 ms held interval of the MuJoCo plant (Fig. 3's first held torque, from its start) and the
+    real-time factor of the default controller's closed loop of Fig. 3's plan in MuJoCo (T / wall time)."""
+    from slipplan.tracking.controllers import learning
+    from slipplan.tracking.loop import closed_loop
+    from slipplan.tracking.mujoco.plant import MujocoPlant
+    from slipplan.tracking.options import TrackingOptions
+    from slipplan.tracking.reference import sample_plan
+
+    problem, options = paper_problem("fig3")
+    tracking = TrackingOptions()
+    reference = sample_plan(problem, plan(problem, options, n_output=0).lam, tracking.sample_period)
+    plant = MujocoPlant(problem.model)
+
+    def interval() -> None:
+        plant.start(problem.x0)
+        plant.step(reference.u[0], tracking.sample_period)
+
+    loop_s = median_time(lambda: closed_loop(reference, learning.Controller(reference), plant, tracking), 3)
+    return {
+        "mujoco_interval_ms": 1e3 * median_time(interval),
+        "speedup_mujoco_real_time": problem.basis.horizon / loop_s,
+    }
+
+
 def main() -> None:
     results: dict[str, float] = {}
     problem, opts = paper_problem("fig3")
@@ -219,6 +244,7 @@ def main() -> None:
     )
     results |= study_overhead()
     results |= tracking_figures()
+    results |= mujoco_figures()
     results["cli_error_s"] = statistics.median(new_process_s(["surfce=snow"]) for _ in range(3))
     results["cli_help_s"] = statistics.median(new_process_s(["--help"]) for _ in range(3))
     results["cold_process_cached_s"] = statistics.median(cold_process_s(None) for _ in range(3))

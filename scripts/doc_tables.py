@@ -110,6 +110,29 @@ def learning_lines(t: pd.DataFrame) -> str:
     return out
 
 
+def mujoco_table(t: pd.DataFrame) -> str:
+    """docs/tracking.md's MuJoCo table: per paper plan, at its own surface's mu, the end error of open
+    loop on slipplan's model (the reference's) and on MuJoCo, and of each controller (trial 1; the
+    learning controller's last trial too); then the median / largest over the cells at c1 x0.9, x1.1."""
+    controllers = [c for c in in_order(t["controller"]) if c != "open_loop"]
+    first = t[t["trial"] == 1]
+    head = "| plan | μ | open loop, slipplan | open loop, MuJoCo | " + " | ".join(map(label, controllers))
+    lines = [head + " | learning, last trial |", "| --- |" + " --- |" * (len(controllers) + 4)]
+    own = first[first["perturbation"] == "mujoco"]
+    for experiment, rows in own.groupby("plan_experiment", sort=False):
+        e = rows.set_index("controller")["position_error"]
+        last = t[(t["perturbation"] == "mujoco") & (t["plan_experiment"] == experiment)]
+        last = last[last["controller"] == "learning"].sort_values("trial").iloc[-1]
+        cols = [f"{rows['plant_friction'].iloc[0]:.2f}", f"{rows['reference_error'].iloc[0]:.2g}"]
+        cols += [f"{e['open_loop']:.2g}", *(f"{e[c]:.2g}" for c in controllers)]
+        lines.append(f"| {experiment} | " + " | ".join(cols) + f" | {last['position_error']:.2g} |")
+    for name, sub in first[first["perturbation"] != "mujoco"].groupby("perturbation"):
+        stats = sub.groupby("controller")["position_error"].agg(["median", "max"])
+        lines.append(f"{name}: " + ", ".join(f"{c} {stats.loc[c, 'median']:.2g} / {stats.loc[c, 'max']:.2g}"
+                                             for c in ["open_loop", *controllers]))  # fmt: skip
+    return "\n".join(lines) + f"\nstatus: {t['status'].value_counts().to_dict()}"
+
+
 def main() -> None:
     results = Path("results")
     print(paper_runs(pd.read_parquet(results / "summary.parquet")))
@@ -128,6 +151,9 @@ def main() -> None:
     tracking = results / "tracking.parquet"
     if tracking.exists():
         print(tracking_headline(pd.read_parquet(tracking)))
+    mujoco = results / "tracking_mujoco.parquet"
+    if mujoco.exists():
+        print(mujoco_table(pd.read_parquet(mujoco)))
     study = results / "study" / "summary.parquet"
     if study.exists():
         s = pd.read_parquet(study)

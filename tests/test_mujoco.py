@@ -119,7 +119,10 @@ class _Crazy:
         return np.array([1e4, 1e4])
 
 
-def test_a_mujoco_simulation_that_goes_unstable_ends_the_loop_with_plant_failure_and_a_message():
+def test_a_mujoco_simulation_that_goes_unstable_ends_the_loop_with_plant_failure_and_a_message(
+    tmp_path, monkeypatch, capfd
+):
+    monkeypatch.chdir(tmp_path)  # where MuJoCo would write its MUJOCO_LOG.TXT
     problem, options = paper_problem("fig3")
     lam = plan(problem, options, n_output=0).lam
     robot = dataclasses.replace(problem.model.robot, torque_limit=1e4)  # the motors give what it asks
@@ -129,6 +132,7 @@ def test_a_mujoco_simulation_that_goes_unstable_ends_the_loop_with_plant_failure
     assert loop.status is LoopStatus.plant_failure
     assert "MuJoCo" in loop.message and loop.message.startswith(LoopStatus.plant_failure.value)
     assert loop.t.size == loop.x.shape[0] < reference.t.size and np.all(np.isfinite(loop.x))
+    assert "WARNING" not in capfd.readouterr().out and list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize(
@@ -168,3 +172,16 @@ def test_the_default_plant_renames_no_stored_loop_and_the_mujoco_plant_does():
     without = {k: v for k, v in default.resolved["truth"].items() if k not in ("plant", "mujoco")}
     old = dataclasses.replace(default, resolved={**default.resolved, "truth": without})
     assert default.loop_id("run") == old.loop_id("run") != mujoco.loop_id("run")
+
+
+def test_the_mujoco_matrix_drives_each_plan_at_three_frictions_and_refuses_a_slipplan_only_axis():
+    from slipplan.app.config import ConfigError
+    from slipplan.app.track_matrix import MUJOCO_MATRIX, plan_cells, track_spec
+
+    spec, matrix = track_spec(list(MUJOCO_MATRIX))
+    assert spec.plant.name == "mujoco"
+    cells = plan_cells(matrix, spec.options, "asphalt_dry")
+    assert [spec.plant.label(m) for m, _ in cells] == ["mujoco", "mujoco, c1 x0.9", "mujoco, c1 x1.1"]
+    assert not any(o.noisy for _, o in cells)
+    with pytest.raises(ConfigError, match="matrix.lateral_attenuation"):
+        track_spec(["truth.plant=mujoco"])

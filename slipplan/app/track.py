@@ -16,7 +16,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from slipplan.app.config import ConfigError
-from slipplan.app.track_config import TrackSpec, composed_track, matrix_of, to_track_spec
+from slipplan.app.track_config import TrackSpec, composed_track, to_track_spec
 
 CONFIG_ERROR_EXIT, IO_ERROR_EXIT = 2, 1
 HELP = """\
@@ -141,8 +141,7 @@ def _matrix(args) -> None:
     from slipplan.app.track_matrix import chunk_cells, plannability, track_block
     from slipplan.app.tracking_store import write_tracking
 
-    spec = _spec_or_exit(args.set)
-    matrix = matrix_of(spec.resolved)
+    spec, matrix = _matrix_spec_or_exit(args.set)
     plans = sorted(args.overrides, key=lambda d: Path(d).name)
     stored = [_plan_or_exit(value) for value in plans]  # every plan is checked before any is driven
     loaded = [plan for _, plan in stored]
@@ -154,7 +153,7 @@ def _matrix(args) -> None:
     _cache_writable_or_exit(spec)
     settings, memo = spec.settings_of(matrix.controllers), plannability(spec.plannable_cache)
     try:  # chunk k of n: the k-th contiguous block of the (plan, cell) list (slipplan.app.track_matrix)
-        rows, frames = track_block(loaded, mine, matrix, spec.options, settings, memo)
+        rows, frames = track_block(loaded, mine, matrix, spec.options, settings, memo, spec.plant)
     except ConfigError as err:
         _exit_config(err)
     meta = provenance({**spec.resolved, "plans": [str(stored[i][0]) for i, _ in mine]})
@@ -189,6 +188,15 @@ def _spec_or_exit(overrides: list[str]) -> TrackSpec:
     cfg = _composed_or_exit(overrides)
     try:
         return to_track_spec(cfg)
+    except ConfigError as err:
+        _exit_config(err)
+
+
+def _matrix_spec_or_exit(overrides: list[str]):
+    from slipplan.app.track_matrix import track_spec
+
+    try:
+        return track_spec(overrides)
     except ConfigError as err:
         _exit_config(err)
 

@@ -15,14 +15,36 @@ from slipplan.analysis.mismatch_matrix import Matrix, mismatches, noise_options
 from slipplan.app.errors import did_you_mean
 from slipplan.app.track_config import TrackSpec, composed_track, matrix_of, to_track_spec
 from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.plant import PlantChoice
 from slipplan.validation import require
+
+#: The MuJoCo matrix of ``snakemake --cores 2 tracking_mujoco`` (overrides of conf/track.yaml): every
+#: plan driven in MuJoCo at its own surface's mu and with the matrix's c1 factors (x0.9, x1.1: the peak
+#: friction about 10 % down and up), noise-free, by every controller (docs/tracking.md).
+MUJOCO_MATRIX = (
+    "truth.plant=mujoco",
+    "matrix.surfaces=[]",
+    "matrix.mass_factor=[]",
+    "matrix.lateral_attenuation=[]",
+    "matrix.contact_speed_eps=[]",
+    "matrix.seeds=[]",
+)
+#: The paths figure of the MuJoCo matrix (paper_figures/tracking_mujoco.png): its cases.
+MUJOCO_CASES = "fig3/mujoco,table3_2a_slip/mujoco"
 
 
 def track_spec(overrides: list[str]) -> tuple[TrackSpec, Matrix]:
     """conf/track.yaml with ``overrides``, validated, and its matrix; :class:`ConfigError` in one line
     naming the dotted key (the wording of ``slipplan-track``)."""
     spec = to_track_spec(composed_track(overrides))
-    return spec, matrix_of(spec.resolved)
+    matrix = matrix_of(spec.resolved)
+    for axis in ("lateral_attenuation", "contact_speed_eps"):  # MuJoCo's contact has neither
+        require(
+            spec.plant.name == "slipplan" or not getattr(matrix, axis),
+            f"matrix.{axis}",
+            "must be [] with truth.plant=mujoco (slipplan's model only)",
+        )
+    return spec, matrix
 
 
 def plan_cells(matrix: Matrix, options: TrackingOptions, surface: str) -> list:
@@ -42,18 +64,25 @@ def chunk_cells(surfaces: list[str], matrix: Matrix, options: TrackingOptions, c
 
 
 def track_block(
-    plans: list, block: list, matrix: Matrix, options: TrackingOptions, settings: dict, memo=None
+    plans: list,
+    block: list,
+    matrix: Matrix,
+    options: TrackingOptions,
+    settings: dict,
+    memo=None,
+    physics: PlantChoice = PlantChoice(),
 ):
     """The rows and trajectories of a chunk's ``block`` (:func:`chunk_cells`) of the matrix on ``plans``
     (each a stored (spec, lambda, summary row), in the matrix's plan order); ``memo``
-    (:func:`plannability`, by default one in memory) plans each cell's plannability once."""
+    (:func:`plannability`, by default one in memory) plans each cell's plannability once;
+    ``physics``: the plant every cell is driven on (``truth.plant``)."""
     from slipplan.analysis.plannable import Memo
     from slipplan.analysis.tracking import track_plan
 
     memo = Memo() if memo is None else memo
     rows, frames = [], []
     for i, cells in block:
-        r, f = track_plan(*plans[i], matrix, options, settings, cells=cells, memo=memo)
+        r, f = track_plan(*plans[i], matrix, options, settings, cells=cells, memo=memo, physics=physics)
         rows += r
         frames += f
     return rows, frames

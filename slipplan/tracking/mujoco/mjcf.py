@@ -5,7 +5,8 @@ x axis forward and y axis to the left; wheel 1 (right) hangs at y = -l, wheel 2 
 on a hinge about the chassis' y axis, so that a positive angle and a positive torque roll it
 forward (rphi_i of w, u_i of Eq. 9).  Each wheel is a thin ellipsoid of radius r: one contact
 point, which resists no yaw of its own.  The rear caster is a frictionless sphere (its
-priority makes its condim 1, no friction, the contact's).  The totals
+priority makes its condim 1, no friction, the contact's), and so is the front skid, ``SKID_GAP``
+above the floor, which catches the chassis when a braking torque pitches it forward.  The totals
 match slipplan's model: the mass m, the yaw inertia I about the vertical through the centre of mass
 and each wheel's I_w about its axle.  The centre of mass lies at ground height, so that no
 acceleration moves load between the wheels and the caster (slipplan's F_Z is constant), and
@@ -22,6 +23,8 @@ WHEEL_MASS = 0.4  # kg of each wheel, part of m (the model's I_w does not follow
 WHEEL_HALF_WIDTH = 0.01  # m, the ellipsoid's semi-axis along the axle
 CASTER_DISTANCE = 0.2  # m behind the axle
 CASTER_RADIUS = 0.03  # m
+SKID_DISTANCE = 0.2  # m ahead of the axle: the front skid (the bumper), frictionless too
+SKID_GAP = 0.005  # m above the floor at rest: it carries load only when the chassis pitches forward
 JOINTS = ("chassis", "wheel1", "wheel2")  # the free joint, then wheel 1 (right), wheel 2 (left)
 
 
@@ -67,7 +70,9 @@ def pioneer_mjcf(robot: Robot, mu: float, options: MujocoOptions) -> str:
       <freejoint name="chassis"/>
       <inertial pos="{cx!r} 0 {cz!r}" mass="{mc!r}" diaginertia="{ixx!r} {iyy!r} {izz!r}"/>
       <geom name="caster" type="sphere" size="{CASTER_RADIUS!r}" mass="0" priority="1" condim="1"
-            friction="0 0 0" {sol} pos="{-CASTER_DISTANCE!r} 0 {CASTER_RADIUS - r!r}"/>{wheels}
+            friction="0 0 0" {sol} pos="{-CASTER_DISTANCE!r} 0 {CASTER_RADIUS - r!r}"/>
+      <geom name="skid" type="sphere" size="{CASTER_RADIUS!r}" mass="0" priority="1" condim="1"
+            friction="0 0 0" {sol} pos="{SKID_DISTANCE!r} 0 {CASTER_RADIUS + SKID_GAP - r!r}"/>{wheels}
     </body>
   </worldbody>
   <actuator>
