@@ -6,6 +6,8 @@
 # matrix.controllers (every registered controller, in the registry's order) from
 # slipplan/tracking/controllers/__init__.py; see them all with
 #   slipplan-track --cfg
+# truth.plant=mujoco drives the robot in MuJoCo instead of slipplan's model, with the settings
+# truth.mujoco.* (friction, contact, time step: slipplan/tracking/mujoco/options.py, docs/tracking.md)
 defaults:
   - track_schema
   - controller: learning
