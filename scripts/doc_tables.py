@@ -113,11 +113,13 @@ def learning_lines(t: pd.DataFrame) -> str:
 def mujoco_table(t: pd.DataFrame) -> str:
     """docs/tracking.md's MuJoCo table: per paper plan, at its own surface's mu, the end error of open
     loop on slipplan's model (the reference's) and on MuJoCo, and of each controller (trial 1; the
-    learning controller's last trial too); then the median / largest over the cells at c1 x0.9, x1.1."""
+    learning controller's last trial too) and the chassis' largest lift off the floor under open loop;
+    then the median / largest over the cells at c1 x0.9, x1.1."""
     controllers = [c for c in in_order(t["controller"]) if c != "open_loop"]
     first = t[t["trial"] == 1]
     head = "| plan | μ | open loop, slipplan | open loop, MuJoCo | " + " | ".join(map(label, controllers))
-    lines = [head + " | learning, last trial |", "| --- |" + " --- |" * (len(controllers) + 4)]
+    head += " | learning, last trial | lift, open loop |"
+    lines = [head, "| --- |" + " --- |" * (len(controllers) + 5)]
     own = first[first["perturbation"] == "mujoco"]
     for experiment, rows in own.groupby("plan_experiment", sort=False):
         e = rows.set_index("controller")["position_error"]
@@ -125,7 +127,8 @@ def mujoco_table(t: pd.DataFrame) -> str:
         last = last[last["controller"] == "learning"].sort_values("trial").iloc[-1]
         cols = [f"{rows['plant_friction'].iloc[0]:.2f}", f"{rows['reference_error'].iloc[0]:.2g}"]
         cols += [f"{e['open_loop']:.2g}", *(f"{e[c]:.2g}" for c in controllers)]
-        lines.append(f"| {experiment} | " + " | ".join(cols) + f" | {last['position_error']:.2g} |")
+        lift = f"{1e3 * rows.set_index('controller')['plant_lift']['open_loop']:.2g} mm"
+        lines.append(f"| {experiment} | " + " | ".join(cols) + f" | {last['position_error']:.2g} | {lift} |")
     for name, sub in first[first["perturbation"] != "mujoco"].groupby("perturbation"):
         stats = sub.groupby("controller")["position_error"].agg(["median", "max"])
         lines.append(f"{name}: " + ", ".join(f"{c} {stats.loc[c, 'median']:.2g} / {stats.loc[c, 'max']:.2g}"

@@ -185,3 +185,19 @@ def test_the_mujoco_matrix_drives_each_plan_at_three_frictions_and_refuses_a_sli
     assert not any(o.noisy for _, o in cells)
     with pytest.raises(ConfigError, match="matrix.lateral_attenuation"):
         track_spec(["truth.plant=mujoco"])
+
+
+def largest_lift(plant: MujocoPlant, u, seconds: float = 0.4) -> float:
+    """The largest rise [m] of the chassis above its rest height from rest under the held torques u."""
+    plant.start(np.zeros(10))
+    for _ in range(round(seconds / 0.05)):
+        plant.step(np.asarray(u, dtype=float), 0.05)
+    return plant.largest_lift
+
+
+def test_wheels_sliding_fast_in_mujoco_lift_the_robot_and_rolling_ones_do_not():
+    """MuJoCo's convex contact makes a sliding contact move along its normal: a wheel spinning on snow
+    (3 N m) hops the robot by millimetres; rolling under gentle torques on dry asphalt leaves it down."""
+    snow = MujocoPlant(dataclasses.replace(SlipModel(), surface=SURFACES["snow"]))
+    assert largest_lift(snow, (3.0, 3.0)) > 1e-3
+    assert largest_lift(plant(), (GENTLE, GENTLE)) < 1e-6

@@ -82,6 +82,7 @@ def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray, target=
         "step_wall_median_ms": float(np.median(wall_ms)),
         "step_wall_p95_ms": float(np.percentile(wall_ms, 95)),
         "step_wall_max_ms": float(np.max(wall_ms)),
+        "plant_lift": loop.plant_lift,
     }
 
 

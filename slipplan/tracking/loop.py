@@ -14,6 +14,7 @@ applied torque is stored, so the run can be replayed open loop.
 from __future__ import annotations
 
 import enum
+import math
 import time
 from dataclasses import dataclass
 
@@ -49,6 +50,7 @@ class ClosedLoop:
     integrals: dict[str, float]  # Table 3's four integrals over the run, on the true model
     status: LoopStatus
     message: str
+    plant_lift: float = math.nan  # [m] the MuJoCo chassis' largest rise off the floor (NaN: no such plant)
 
 
 def measurement_noise(options: TrackingOptions, n: int, half_axle: float) -> np.ndarray:
@@ -120,4 +122,5 @@ def closed_loop(
         totals,
         status,
         message,
+        float(getattr(plant, "largest_lift", math.nan)),
     )

@@ -48,6 +48,7 @@ class MujocoPlant:
         self._l, self._r = model.robot.half_axle, model.robot.wheel_radius
         self.rest = self._settled()
         self._theta = 0.0
+        self.largest_lift = 0.0  # m: the chassis' largest rise above its rest height since start()
 
     def _settled(self) -> np.ndarray:
         """qpos of the robot at rest at heading 0 after ``SETTLE_S`` (its contact height and pitch)."""
@@ -66,6 +67,7 @@ class MujocoPlant:
         d.qpos[:], d.qvel[:] = from_x(x0, self._l, self._r, self.rest)
         mj.mj_forward(self._m, d)
         self._theta = x0[2] / self._l
+        self.largest_lift = 0.0
 
     def state(self) -> np.ndarray:
         """slipplan's x of MuJoCo's current state (the heading unwound next to the last one)."""
@@ -100,6 +102,7 @@ class MujocoPlant:
             x = self.state()
             for _ in range(self.steps(duration)):
                 mj.mj_step(m, d)
+                self.largest_lift = max(self.largest_lift, d.qpos[2] - self.rest[2])
                 new = self.state()
                 slip = sum(v * v for v in constraint_velocities(new, self._p))
                 accel = (new[5:7] - x[5:7]) / dt
