@@ -201,3 +201,17 @@ def test_wheels_sliding_fast_in_mujoco_lift_the_robot_and_rolling_ones_do_not():
     snow = MujocoPlant(dataclasses.replace(SlipModel(), surface=SURFACES["snow"]))
     assert largest_lift(snow, (3.0, 3.0)) > 1e-3
     assert largest_lift(plant(), (GENTLE, GENTLE)) < 1e-6
+
+
+def test_nothing_but_the_mujoco_plant_imports_mujoco_and_without_it_the_choice_fails_by_its_key(monkeypatch):
+    import subprocess
+    import sys
+
+    from slipplan.tracking.plant import make_plant
+    from slipplan.validation import InvalidValue
+
+    code = "import sys, slipplan.app.track, slipplan.analysis.tracking; assert 'mujoco' not in sys.modules"
+    subprocess.run([sys.executable, "-c", code], check=True)
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # as if it were not installed
+    with pytest.raises(InvalidValue, match="truth.plant: mujoco cannot be imported"):
+        make_plant(PlantChoice("mujoco"), SlipModel(), None)

@@ -83,5 +83,9 @@ def make_plant(choice: PlantChoice, model: SlipModel, options: IntegratorOptions
     if choice.name == "mujoco":
         from slipplan.tracking.mujoco.plant import MujocoPlant
 
-        return MujocoPlant(model, choice.mujoco)
+        try:
+            return MujocoPlant(model, choice.mujoco)
+        except ImportError as err:  # the one dependency only this plant needs
+            message = f"mujoco cannot be imported ({err}); install requirements.lock"
+            raise InvalidValue(f"truth.plant: {message}") from None
     return ModelPlant(model, options)
