@@ -24,7 +24,7 @@ from slipplan.model.dynamics import N_STATE
 from slipplan.model.params import P_HALF_AXLE, SlipModel
 from slipplan.simulation.augmented import INTEGRAL_NAMES
 from slipplan.tracking.options import TrackingOptions
-from slipplan.tracking.plant import as_plant
+from slipplan.tracking.plant import Plant, as_plant
 from slipplan.tracking.reference import SampledReference
 from slipplan.validation import require
 
@@ -71,7 +71,7 @@ def torque_limit(reference: SampledReference, options: TrackingOptions) -> float
 
 
 def closed_loop(
-    reference: SampledReference, controller, plant: SlipModel, options: TrackingOptions
+    reference: SampledReference, controller, plant: SlipModel | Plant, options: TrackingOptions
 ) -> ClosedLoop:
     """Drive ``plant`` (a plant, or a true model: :func:`slipplan.tracking.plant.as_plant`) from the
     plan's start with ``controller`` (built on ``reference``) to T.

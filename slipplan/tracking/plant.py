@@ -14,6 +14,7 @@ axle l from it (the output y = (x, y, w3 / l)).  Two physics implement it (``tru
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -27,6 +28,16 @@ from slipplan.validation import InvalidValue
 
 #: The physics a closed loop can be driven on (config key ``truth.plant``).
 PLANTS = ("slipplan", "mujoco")
+
+
+class Plant(Protocol):
+    """What a closed loop drives (module docstring)."""
+
+    model: SlipModel
+
+    def start(self, x0: np.ndarray) -> None: ...
+
+    def step(self, u: np.ndarray, duration: float) -> HeldStep: ...
 
 
 @dataclass(frozen=True)
@@ -73,12 +84,12 @@ class ModelPlant:
         return step
 
 
-def as_plant(plant, options: IntegratorOptions):
+def as_plant(plant: SlipModel | Plant, options: IntegratorOptions) -> Plant:
     """``plant`` itself, or a :class:`SlipModel` as its :class:`ModelPlant` with ``options``."""
     return ModelPlant(plant, options) if isinstance(plant, SlipModel) else plant
 
 
-def make_plant(choice: PlantChoice, model: SlipModel, options: IntegratorOptions):
+def make_plant(choice: PlantChoice, model: SlipModel, options: IntegratorOptions) -> Plant:
     """The plant ``choice`` names, of the true model ``model`` (MuJoCo: its robot and surface)."""
     if choice.name == "mujoco":
         from slipplan.tracking.mujoco.plant import MujocoPlant
