@@ -73,6 +73,12 @@ LIMITS: dict[str, Interval] = {
     "scenario.start_pose": Interval(-1e4, 1e4),  # m, m, rad
     "scenario.start_velocity": Interval(-1e2, 1e2),  # m/s
     "scenario.target": Interval(-1e4, 1e4),  # m, m, rad
+    "scenario.obstacles.x": Interval(-1e4, 1e4),  # m, a disc's centre
+    "scenario.obstacles.y": Interval(-1e4, 1e4),  # m
+    "scenario.obstacles.r": Interval(0.0, 1e3, lo_open=True),  # m, footprint included
+    "objective.margin": Interval(0.0, 1e2),  # m, the clearance the obstacle task keeps
+    "objective.torque_limit": Interval(0.0, 1e4, lo_open=True),  # N m, |u_i| the torque task keeps
+    "objective.decays": Interval(0.0, 10.0),  # a stack's rate per task (planner.decay[1] scales them)
     "basis.order": Interval(0, 20, integer=True),
     "basis.lambda0": Interval(-1e4, 1e4),  # N m
     "planner.decay[0]": Interval(0.0, 1.0, lo_open=True),  # gamma0: <= 1 never overshoots (Eq. 13)

@@ -14,7 +14,11 @@ from slipplan.simulation.simulate import IntegratorOptions, simulate
 ALL_SURFACES = tuple(SURFACES)
 #: The twelve runs of the paper: conf/experiment/'s presets, read from the folder (nothing is composed
 #: at collection; test_config checks that the paper sweep runs each of them once).
-PAPER_EXPERIMENTS = tuple(sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml")))
+#: The presets beyond the paper (docs/planner.md's obstacles), in conf/experiment/ beside the paper's.
+BEYOND_PAPER = ("obstacle_park", "obstacle_wet")
+PAPER_EXPERIMENTS = tuple(
+    sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml") if p.stem not in BEYOND_PAPER)
+)
 REPO = Path(__file__).resolve().parent.parent
 #: What a copy of the workflow needs beside its Snakefile: the default profile, the rule environment,
 #: the report captions and the figure code (the figure rules track the figure code beside the Snakefile).

@@ -15,7 +15,7 @@ from slipplan.app.compose import compose_run, experiment_spec
 from slipplan.app.config import ModelConf, to_run_spec
 from slipplan.app.store import summary_frame
 from slipplan.planning import plan
-from slipplan.planning.objectives import DECAY1, OBJECTIVES, make_task
+from slipplan.planning.objectives import DECAY1, TASKS, make_task
 
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "api.md"
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
@@ -69,7 +69,7 @@ def test_the_pages_energy_task_is_the_clis_table3_1a_energy_run(page):
     assert printed == f"{row['energy_int']:.6f}" and f" {printed}\n" in PAGE.read_text()
 
 
-@pytest.mark.parametrize("objective", OBJECTIVES)
+@pytest.mark.parametrize("objective", TASKS)  # a stack needs its objective.tasks
 def test_an_objectives_decay_rate_and_energy_weight_are_the_same_in_python_and_in_the_config(objective):
     spec = to_run_spec(compose_run([f"objective={objective}"]))
     task = make_task(objective)

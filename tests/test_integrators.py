@@ -70,7 +70,7 @@ def test_the_bdf_observed_order_of_convergence_is_its_order(fig3, max_order):
     model = (fig3.model.pack(), fig3.lambda0, fig3.basis.order, fig3.basis.omega, 0)
 
     def run(rtol, k):
-        z, code, steps, _, _ = bdf._integrate(
+        z, code, steps, _, _, _ = bdf._integrate(
             t_out, z0, *model, rtol, np.full(z0.size, 1e-2 * rtol), 10**7, k
         )
         assert code == bdf.SUCCESS

@@ -16,21 +16,21 @@ import enum
 import hashlib
 import json
 from dataclasses import asdict, dataclass, field, fields
+from typing import Any
 
-import numpy as np
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from slipplan.model.basis import FourierBasis
+from slipplan.app.problem_config import planning_problem
 from slipplan.model.params import FRICTION_TAILS, SlipModel
 from slipplan.model.robot import ROBOTS, Robot
-from slipplan.model.surfaces import SURFACES, Surface
+from slipplan.model.surfaces import SURFACES
 from slipplan.planning.methods import METHODS as PLANNER_METHODS
-from slipplan.planning.objectives import DECAY1, OBJECTIVES, make_task
+from slipplan.planning.objectives import DECAY1, OBJECTIVES
 from slipplan.planning.problem import N_OUTPUT, STOP_RULES, PlannerOptions, PlanningProblem, validate
 from slipplan.simulation.options import METHODS, IntegratorOptions
-from slipplan.validation import InvalidValue, check, check_each, require
+from slipplan.validation import InvalidValue, check, require
 
 ConfigError = InvalidValue  # a config value that fails validation; the message names its dotted key
 
@@ -87,6 +87,7 @@ class ScenarioConf:
     start_velocity: list[float] = MISSING  # w_dot(0) = (x_dot, y_dot, l theta_dot, r phi1_dot, r phi2_dot)
     target: list[float] = MISSING  # y_d = (x, y, theta)
     T: float = MISSING
+    obstacles: list[Any] = field(default_factory=list)  # discs [x, y, r] [m], footprint in r (checked)
 
 
 @dataclass
@@ -95,6 +96,10 @@ class ObjectiveConf:
 
     name: Objective = Objective.none
     decay1: float = DECAY1["none"]  # gamma1 used when planner.decay[1] is null (the task's ``decay``)
+    margin: float = 0.05  # m: the obstacle task's clearance
+    torque_limit: float | None = None  # N m: the torque task's |u_i| bound; null: robot.torque_limit
+    tasks: list[str] = field(default_factory=list)  # a stack's tasks, in decreasing priority
+    decays: list[float] | None = None  # a stack's rate per task (times decay1); null: each task's own
 
 
 @dataclass
@@ -153,7 +158,14 @@ CONSOLE_KEYS = ("output_root", "strict", "verbose")
 #: Keys added after runs were stored, with the value every run before them had: a run's id hashes
 #: such a key only where it differs from that value, so that adding a key renames no stored run
 #: (a stored config.yaml without it reads as that value too).
-ADDED_KEYS = {("robot", "torque_limit"): Robot.torque_limit}
+ADDED_KEYS = {
+    ("robot", "torque_limit"): Robot.torque_limit,
+    ("scenario", "obstacles"): [],
+    ("objective", "margin"): 0.05,
+    ("objective", "torque_limit"): None,
+    ("objective", "tasks"): [],
+    ("objective", "decays"): None,
+}
 
 
 SECTIONS = {
@@ -233,15 +245,6 @@ def unknown_keys(data: dict) -> list[str]:
     return found
 
 
-def lambda0_vector(b: dict, n_per_input: int) -> np.ndarray:
-    if b["lambda0"] is not None:
-        return np.asarray(check_each("basis.lambda0", b["lambda0"], size=2 * n_per_input), dtype=float)
-    head = check_each("basis.lambda0_head", b["lambda0_head"])[:n_per_input]
-    tail = check("basis.lambda0_tail", b["lambda0_tail"])
-    per = head + [tail] * (n_per_input - len(head))
-    return np.tile(np.asarray(per, dtype=float), 2)
-
-
 def to_run_spec(cfg: DictConfig) -> RunSpec:
     """Validate ``cfg`` and convert it; raises :class:`ConfigError` naming the key."""
     return spec_of(run_config(cfg))
@@ -256,35 +259,6 @@ def spec_of(d: dict) -> RunSpec:
     validate(problem, options)
     names = (d["experiment"], problem.model.surface.name, d["scenario"]["name"], d["objective"]["name"])
     return RunSpec(run_id_of(d), *names, problem, options, d["n_output"], d)
-
-
-def slip_model(d: dict) -> SlipModel:
-    """The robot, the surface and the ``model`` section of the resolved config ``d``."""
-    surface = Surface(**d["surface"])
-    known = SURFACES.get(surface.name)
-    for name in ("c1", "c2", "c3"):
-        require(
-            known is None or getattr(known, name) == getattr(surface, name),
-            f"surface.{name}",
-            f"{surface.name!r} is Table 2's surface with {name} = {getattr(known, name, None)}; "
-            "give a custom surface its own surface.name",
-        )
-    md = dict(d["model"], energy_weight=tuple(d["model"]["energy_weight"]))
-    return SlipModel(robot=Robot(**d["robot"]), surface=surface, **md)
-
-
-def planning_problem(d: dict) -> PlanningProblem:
-    """The problem of the resolved config ``d``: model, start, target, basis, lambda0 and task."""
-    sc, b = d["scenario"], d["basis"]
-    check_each("scenario.start_pose", sc["start_pose"], size=3)
-    check_each("scenario.start_velocity", sc["start_velocity"], size=5)
-    model = slip_model(d)
-    basis = FourierBasis(b["order"], sc["T"])
-    x, y, th = sc["start_pose"]
-    x0 = np.array([x, y, model.robot.half_axle * th, 0.0, 0.0, *sc["start_velocity"]], dtype=float)
-    target = np.asarray(check_each("scenario.target", sc["target"], size=3), dtype=float)
-    task = make_task(d["objective"]["name"], model.energy_weight)
-    return PlanningProblem(model, x0, target, basis, lambda0_vector(b, basis.n_per_input), task)
 
 
 def planner_options(d: dict) -> PlannerOptions:

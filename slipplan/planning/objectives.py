@@ -5,8 +5,9 @@ A task is a small object with a name and ``value_and_jacobian``: its task map
 simulation with sensitivities, and ``decay``, its decay rate gamma1 of Eq. 47 by
 default: the paper's value for the task (Table 3), which the planner uses when
 ``PlannerOptions.decay[1]`` is None and the config's ``objective=<name>`` brings as
-``objective.decay1`` (:data:`DECAY1`).  A new task (a slip bound, an obstacle distance) is a
-new class of this interface; the planner's loop does not change.
+``objective.decay1`` (:data:`DECAY1`).  A new task is a new class of this interface: the obstacle
+task (:mod:`slipplan.planning.obstacles`) and the torque limit (:mod:`slipplan.planning.torque`)
+are, and a :class:`~slipplan.planning.stack.TaskStack` runs several in priority order (Eq. 23).
 """
 
 from __future__ import annotations
@@ -16,13 +17,18 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from slipplan.model.params import ENERGY_WEIGHT
+from slipplan.planning.obstacles import ObstacleTask
+from slipplan.planning.stack import TaskStack
+from slipplan.planning.torque import TorqueLimitTask
 from slipplan.validation import InvalidValue
 
 if TYPE_CHECKING:  # annotations only: the tasks need neither the basis' kernels nor the simulator
     from slipplan.model.basis import FourierBasis
     from slipplan.simulation.simulate import SimulationResult
 
-OBJECTIVES = ("none", "energy", "slip")
+#: The single tasks (``objective=<name>``) and, last, the stack of several (``objective=stack``).
+TASKS = ("none", "energy", "slip", "obstacles", "torque_limit")
+OBJECTIVES = (*TASKS, "stack")
 
 
 class SecondaryTask(Protocol):
@@ -73,15 +79,52 @@ class SlipTask:
 
 
 #: gamma1 of each objective when the planner's options give none: the config's ``objective.decay1``.
-DECAY1 = {"none": 0.0, EnergyTask.name: EnergyTask.decay, SlipTask.name: SlipTask.decay}
+DECAY1 = {
+    "none": 0.0,
+    EnergyTask.name: EnergyTask.decay,
+    SlipTask.name: SlipTask.decay,
+    ObstacleTask.name: ObstacleTask.decay,
+    TorqueLimitTask.name: TorqueLimitTask.decay,
+    TaskStack.name: TaskStack.decay,
+}
 
 
-def make_task(name: str, energy_weight: tuple[float, float] = ENERGY_WEIGHT) -> SecondaryTask | None:
-    """The task called ``name`` ("none", "energy" or "slip"); ``energy_weight`` is the model's Gamma."""
-    if name == "none":
+def make_task(
+    name: str,
+    energy_weight: tuple[float, float] = ENERGY_WEIGHT,
+    *,
+    obstacles=(),
+    margin: float = 0.05,
+    torque_limit: float = 3.0,
+    tasks=(),
+    decays=None,
+) -> SecondaryTask | None:
+    """The task called ``name`` (one of :data:`OBJECTIVES`); ``energy_weight`` is the model's Gamma.
+
+    ``obstacles`` and ``margin`` are the obstacle task's, ``torque_limit`` the torque task's, and
+    ``tasks`` (names of :data:`TASKS` but "none") with ``decays`` a stack's, in priority order."""
+    if name == "stack":
+        settings = (energy_weight, obstacles, margin, torque_limit)
+        return TaskStack([_single(t, *settings, key="objective.tasks") for t in tasks], decays)
+    return _single(name, energy_weight, obstacles, margin, torque_limit, key="objective.name")
+
+
+def _single(name, energy_weight, obstacles, margin, torque_limit, key):
+    if name == "none" and key == "objective.name":
         return None
     if name == "energy":
         return EnergyTask(energy_weight)
     if name == "slip":
         return SlipTask()
-    raise InvalidValue(f"objective.name: must be one of {OBJECTIVES}, got {name!r}")
+    if name == "obstacles":
+        return ObstacleTask(obstacles, margin)
+    if name == "torque_limit":
+        return TorqueLimitTask(torque_limit)
+    allowed = OBJECTIVES if key == "objective.name" else TASKS[1:]
+    raise InvalidValue(f"{key}: must be one of {allowed}, got {name!r}")
+
+
+def constraint_tasks(task) -> list:
+    """The tasks of ``task`` (itself, or a stack's members) that a plan must meet: those with ``check``."""
+    members = getattr(task, "tasks", [task] if task is not None else [])
+    return [t for t in members if hasattr(t, "check")]

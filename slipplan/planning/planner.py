@@ -14,9 +14,11 @@ import time
 import numpy as np
 
 from slipplan.model.dynamics import output
+from slipplan.planning.constraint import unmet
 from slipplan.planning.methods import METHODS
+from slipplan.planning.objectives import constraint_tasks
 from slipplan.planning.problem import N_OUTPUT, PlannerOptions, PlanningProblem, PlanResult, Status, validate
-from slipplan.planning.reachability import out_of_reach
+from slipplan.planning.reachability import out_of_reach, out_of_torque_reach
 from slipplan.planning.run import Run
 
 log = logging.getLogger("slipplan.planning")
@@ -46,6 +48,10 @@ def plan(
     if problem.task is not None and task is None and not method.NEEDS_TASK:
         log.warning("secondary task %r is ignored: its decay rate gamma1 is 0", problem.task.name)
     unreachable = out_of_reach(problem.model, problem.x0, problem.target, problem.basis.horizon)
+    for limit in [t.limit for t in constraint_tasks(problem.task) if t.name == "torque_limit"][:1]:
+        unreachable = unreachable or out_of_torque_reach(
+            problem.model, problem.x0, problem.target, problem.basis.horizon, limit
+        )
     if unreachable:
         status, secondary, detail = Status.infeasible, None, unreachable
     else:
@@ -92,3 +98,9 @@ def _store_verified_trajectory(run: Run, result: PlanResult, k_best: int, n_outp
             f"{result.detail} Its iterate: |0e| = {result.iterate_error:.3g}; re-simulated: "
             f"{result.final_error:.3g} >= tol = {tol:g}."
         ).strip()
+    result.checks = [t.check(traj, run.problem.basis, result.lam) for t in constraint_tasks(run.problem.task)]
+    if result.status is Status.converged and unmet(result.checks):
+        result.status = Status.constraint_unmet
+        result.detail = f"{result.detail} {unmet(result.checks)}".strip()
+    elif unmet(result.checks):
+        result.detail = f"{result.detail} The stored plan: {unmet(result.checks)}"

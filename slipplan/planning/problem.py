@@ -41,6 +41,11 @@ class Status(enum.Enum):
         "The target is met, but the optimizer's first-order optimality measure stayed above its "
         "tolerance; raise planner.optimizer_max_iter or planner.optimality_tol."
     )
+    constraint_unmet = (
+        "The plan reaches the target, but re-simulated at a 100x tighter tolerance it breaks a "
+        "constraint task at an integrator step: raise planner.max_iter, or relax objective.margin "
+        "or objective.torque_limit."
+    )
     unverified = (
         "The iteration met |y(T) - y_d| < tol, but the plan re-simulated at a 100x tighter tolerance "
         "misses it: the integration error decided; tighten planner.rtol and planner.atol."
@@ -162,6 +167,7 @@ class PlanResult:
     warm_start: str = ""  # optimal: where the optimizer started
     optimality: float = np.nan  # optimal: the optimizer's measure at the returned plan
     iterate_error: float = np.nan  # |0e| of the returned iterate in its own simulation
+    checks: list = dataclasses.field(default_factory=list)  # the constraint tasks' Checks of the stored plan
 
     @property
     def converged(self) -> bool:

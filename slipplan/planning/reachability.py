@@ -42,3 +42,22 @@ def out_of_reach(model: SlipModel, x0: np.ndarray, target: np.ndarray, horizon: 
         f"{a:.3g} m/s^2). Raise scenario.T (to at least ~{needed:.3g} s), move "
         "scenario.target closer, or pick a surface with more grip."
     )
+
+
+def out_of_torque_reach(model: SlipModel, x0: np.ndarray, target: np.ndarray, horizon: float, limit: float):
+    """'' if the target may be reachable with |u_i| <= ``limit``, else one sentence saying why not.
+
+    From rest each wheel's traction impulse is at most its torque impulse / r (the wheel's own
+    inertia only takes from it), so the platform accelerates at most 2 L / (m r) on average.
+    """
+    distance = math.hypot(target[0] - x0[0], target[1] - x0[1])
+    a, v0 = 2.0 * limit / (model.robot.mass * model.robot.wheel_radius), math.hypot(x0[5], x0[6])
+    reach = v0 * horizon + 0.5 * a * horizon**2
+    if distance <= reach:
+        return ""
+    needed = limit * distance / reach  # the reach grows with L where v0 = 0
+    return (
+        f"The target is {distance:.3g} m away, but with |u_i| <= objective.torque_limit = {limit:g} N m "
+        f"the robot covers at most {reach:.3g} m in T = {horizon:g} s (acceleration <= {a:.3g} m/s^2): "
+        f"raise objective.torque_limit (to at least ~{needed:.3g} N m) or scenario.T."
+    )

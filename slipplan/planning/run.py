@@ -14,8 +14,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slipplan.model.dynamics import output
-from slipplan.planning.objectives import SecondaryTask
+from slipplan.planning.constraint import Check
+from slipplan.planning.objectives import SecondaryTask, constraint_tasks
 from slipplan.planning.problem import Iteration, PlannerOptions, PlanningProblem, Status
+from slipplan.planning.stack import TaskStack
 from slipplan.simulation.simulate import IntegratorOptions, SimulationResult, simulate
 
 log = logging.getLogger("slipplan.planning")
@@ -35,6 +37,17 @@ class Point:
     err: float
     value: float
     j1: np.ndarray | None
+    rows: list | None = None  # a stack's (iK, iJ) per task, in priority order
+    checks: list[Check] = field(default_factory=list)  # the constraint tasks' checks of this iterate
+
+    @property
+    def feasible(self) -> bool:
+        """Every constraint task holds at this iterate's steps and samples."""
+        return all(c.met for c in self.checks)
+
+    def meets(self, tol: float) -> bool:
+        """|0e| < tol and every constraint task holds: the primary task is met."""
+        return self.err < tol and self.feasible
 
 
 @dataclass
@@ -74,6 +87,7 @@ class Run:
             sensitivity=n_output == 0,
             options=options,
             deadline=None if n_output else self.deadline,
+            samples=0 if n_output else getattr(p.task, "samples", 0),
         )
         self.max_simulation_s = max(self.max_simulation_s, sim.wall_s)
         if "LSODA stalled" in sim.message:
@@ -132,8 +146,12 @@ def evaluate(run: Run, k: int, lam: np.ndarray, task: SecondaryTask | None) -> P
         return sim
     y = output(sim.x_final, run.p)
     e0 = y - run.problem.target
-    value, j1 = (np.nan, None) if task is None else task.value_and_jacobian(sim, run.problem.basis, lam)
-    return Point(lam, sim, y, e0, float(np.linalg.norm(e0)), float(value), j1)
+    basis = run.problem.basis
+    value, j1 = (np.nan, None) if task is None else task.value_and_jacobian(sim, basis, lam)
+    rows = task.rows(sim, basis, lam) if isinstance(task, TaskStack) else None
+    rows = [(value, j1)] if rows is None and hasattr(task, "check") else rows  # Eq. 23's form
+    checks = [t.check(sim, basis, lam) for t in constraint_tasks(run.problem.task)]
+    return Point(lam, sim, y, e0, float(np.linalg.norm(e0)), float(value), j1, rows, checks)
 
 
 def record(run: Run, k, err, value, step_norm, cond, sim, t_iter) -> Iteration:

@@ -57,6 +57,8 @@ class SimulationResult:
     n_rhs: int
     n_jac: int
     wall_s: float
+    step_x: np.ndarray | None = None  # (t, x) at the start and every accepted step, (n, 11); BDF only
+    sensitivities: np.ndarray | None = None  # J(t) at each sample t, (n, 10, s); with ``samples`` only
 
     @property
     def success(self) -> bool:
@@ -116,6 +118,7 @@ def simulate(
     options: IntegratorOptions = IntegratorOptions(),
     method: str | None = None,
     deadline: float | None = None,
+    samples: int = 0,
 ) -> SimulationResult:
     """Simulate x from x0 over [0, T] under u = Ps lambda, with J(t) if ``sensitivity``.
 
@@ -129,6 +132,10 @@ def simulate(
         The primary method instead of ``options.method``; on failure ``options.fallback`` is tried.
     deadline : float, optional
         A time.perf_counter() value; the budget is the earlier of it and ``options.max_simulation_s``.
+    samples : int
+        With ``n_output=0`` and a value > 2: x(t) and J(t) (``sensitivities``) on a uniform grid of
+        that many points, interpolated by the integrator (its steps are those of the two-point
+        grid), without switch location: what the path tasks integrate (:mod:`slipplan.planning.obstacles`).
     """
     lam = basis.check(lam)
     x0 = checked_state(x0)
@@ -142,8 +149,17 @@ def simulate(
     system = make_system(model.pack(), lam, basis.order, basis.omega, n_sens, z0, options, deadline)
     dense = n_output > 0
     t_grid = _output_grid(basis.horizon, n_output) if dense else np.array([0.0, basis.horizon])
-    attempt, used, fallback_from = with_fallback(_integrate, method, options.fallback, system, t_grid)
-    return _result(basis, lam, system, attempt, n_sens, used, fallback_from, time.perf_counter() - start)
+    if not dense and samples > 2:
+        t_grid = np.linspace(0.0, basis.horizon, samples)
+    integrate = _integrate if dense or t_grid.size == 2 else _integrate_samples
+    attempt, used, fallback_from = with_fallback(integrate, method, options.fallback, system, t_grid)
+    wall = time.perf_counter() - start
+    return _result(basis, lam, system, attempt, n_sens, used, fallback_from, wall, integrate is _integrate)
+
+
+def _integrate_samples(method: str, system: System, t_grid: np.ndarray) -> Attempt:
+    """One backend over the grid, without switch location."""
+    return BACKENDS[method].integrate(system, system.z0, t_grid)
 
 
 def _integrate(method: str, system: System, t_grid: np.ndarray) -> Attempt:
@@ -166,7 +182,7 @@ def _output_grid(horizon: float, n_output: int) -> np.ndarray:
     return np.union1d(np.linspace(0.0, horizon, n_output), start_up)
 
 
-def _result(basis, lam, system, attempt, n_sens, method, fallback_from, wall) -> SimulationResult:
+def _result(basis, lam, system, attempt, n_sens, method, fallback_from, wall, slips=True) -> SimulationResult:
     ok = attempt.status is SimulationStatus.success
     t, z = attempt.t, attempt.z
     xs = z[:, :N_STATE]
@@ -174,10 +190,11 @@ def _result(basis, lam, system, attempt, n_sens, method, fallback_from, wall) ->
     s_long = np.full((n, 2), np.nan)
     s_lat = np.full((n, 2), np.nan)
     driving = np.zeros((n, 2), dtype=bool)
-    if ok:
-        for j in range(n):
-            s_long[j], s_lat[j], _, driving[j] = wheel_slips(xs[j], system.p)
     q = N_STATE + N_STATE * n_sens
+    sampled = n_sens and ok and n > 2
+    along = z[:, N_STATE:q].reshape(n, n_sens, N_STATE).transpose(0, 2, 1) if sampled else None
+    for j in range(n if ok and slips else 0):  # a simulation with ``samples`` does not need its slips
+        s_long[j], s_lat[j], _, driving[j] = wheel_slips(xs[j], system.p)
     running = z[:, q : q + N_INTEGRALS] if ok else np.full((n, N_INTEGRALS), np.nan)
     values = running[-1]
     integrals = dict(zip(INTEGRAL_NAMES, map(float, values), strict=True))
@@ -203,4 +220,6 @@ def _result(basis, lam, system, attempt, n_sens, method, fallback_from, wall) ->
         n_rhs=attempt.stats[1],
         n_jac=attempt.stats[2],
         wall_s=wall,
+        step_x=attempt.step_x,
+        sensitivities=along,
     )

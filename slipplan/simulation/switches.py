@@ -7,6 +7,7 @@ re-integration (a switch and its reversal inside one sample interval are not see
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -55,7 +56,7 @@ def refine_switches(backend, system: System, attempt: Attempt) -> Attempt:
     z_all = np.concatenate([z, np.array([f[3] for f in found])])
     order = np.argsort(t_all, kind="stable")
     switches = sorted((float(f[0]), f[1], f[2]) for f in found)
-    return Attempt(t_all[order], z_all[order], attempt.status, attempt.message, attempt.stats, switches)
+    return dataclasses.replace(attempt, t=t_all[order], z=z_all[order], switches=switches)
 
 
 def _local_states(backend, system: System, start: tuple, end: tuple):

@@ -13,9 +13,11 @@ import time
 import numpy as np
 
 from slipplan.model.dynamics import output_matrix
+from slipplan.planning.constraint import unmet
 from slipplan.planning.objectives import SecondaryTask
 from slipplan.planning.problem import Status
 from slipplan.planning.run import Ending, Point, Run, evaluate, record
+from slipplan.planning.stack import rates, stack_step
 from slipplan.planning.steps import SINGULAR_COND, ecsa_step, mobility_condition
 
 NEEDS_TASK = False  # runs without a secondary objective (Eq. 46)
@@ -49,20 +51,24 @@ def iterate(run: Run, task: SecondaryTask | None) -> Ending:
             record(run, k, err, value, np.nan, np.nan, point.sim, t_iter)
             return run.ending(Status.diverged, f"Iteration {k}: |0e| = {err:.3g} from {e_first:.3g}.")
         run.consider(lam, err, point.y, k)
-        if err < options.tol:
+        if point.meets(options.tol):
             ending = run.at_target(point, k)
             if ending is not None:
                 record(run, k, err, value, 0.0, np.nan, point.sim, t_iter)
                 return ending
         elif k >= options.max_iter:
             record(run, k, err, value, np.nan, np.nan, point.sim, t_iter)
-            return run.ending(Status.max_iterations, f"|0e| = {err:.3g} after {k} iterations.")
+            done = f"|0e| = {err:.3g} after {k} iterations. {unmet(point.checks)}".strip()
+            return run.ending(Status.max_iterations, done)
         j0 = c @ point.sim.jacobian
         cond = mobility_condition(j0, point.j1)
         if not np.isfinite(cond) or cond > SINGULAR_COND:
             record(run, k, err, value, np.nan, cond, point.sim, t_iter)
             return run.ending(Status.singular, f"Iteration {k}: cond(0G) = {cond:.3g}.")
-        step = ecsa_step(j0, point.e0, point.j1, value, options.decay)
+        if point.rows is None:
+            step = ecsa_step(j0, point.e0, point.j1, value, options.decay)
+        else:  # a stack of tasks (Eq. 23)
+            step = stack_step(j0, point.e0, point.rows, *rates(task, options.decay[1]), options.decay[0])
         record(run, k, err, value, float(np.linalg.norm(step)), cond, point.sim, t_iter)
         lam = lam - step
         if not np.linalg.norm(lam) <= LAMBDA_GROWTH * lam_scale:

@@ -20,9 +20,11 @@ import time
 import numpy as np
 
 from slipplan.model.dynamics import output_matrix
+from slipplan.planning.constraint import unmet
 from slipplan.planning.objectives import SecondaryTask
 from slipplan.planning.problem import Status
 from slipplan.planning.run import Ending, Point, Run, evaluate, log, record
+from slipplan.planning.stack import rates, stack_step
 from slipplan.planning.steps import damped_step
 
 NEEDS_TASK = False  # runs without a secondary objective
@@ -30,6 +32,7 @@ NEEDS_TASK = False  # runs without a secondary objective
 ADVICE = {Status.max_iterations: "Raise planner.max_iter or planner.trust_radius."}
 LAMBDA_GROWTH = 1e3  # a trial |lambda| this many times max(|lambda0|, 1) is rejected unsimulated
 MIN_DAMPING = 1e-12  # the relative damping never shrinks below this
+MIN_SHARE = 0.01  # a stack's step is dropped once quartered below this share of itself
 
 
 def iterate(run: Run, task: SecondaryTask | None) -> Ending:
@@ -44,13 +47,14 @@ def iterate(run: Run, task: SecondaryTask | None) -> Ending:
     record(run, 0, point.err, point.value, 0.0, np.nan, point.sim, t_iter)
     while True:
         run.consider(point.lam, point.err, point.y, k)
-        if point.err < options.tol:
+        if point.meets(options.tol):
             ending = run.at_target(point, k)
             if ending is not None:
                 return ending
         if k >= options.max_iter + (options.secondary_max_iter if run.met else 0):
             done = f"|0e| = {point.err:.3g} after {k} trial steps ({len(run.history)} simulated)."
-            return run.ending(Status.max_iterations, done)
+            done = f"{done} {unmet(point.checks)}"
+            return run.ending(Status.max_iterations, done.strip())
         ending, point, k, damping = _accepted_step(run, point, k, damping, task)
         if ending is not None:
             return ending
@@ -63,7 +67,7 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
     j0 = output_matrix(run.p) @ point.sim.jacobian
     g = j0 @ j0.T
     scale = max(float(np.trace(g)) / g.shape[0], 1e-300)
-    with_task = task is not None
+    with_task, share = task is not None, 1.0  # share: of a stack's step, quartered on each rejection
     while True:
         if run.over_budget():
             return (
@@ -76,9 +80,7 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
             return _no_step_reduces(run, point, k), point, k, damping
         j1 = point.j1 if with_task else None
         radius = options.trust_radius * max(float(np.linalg.norm(point.lam)), 1.0)
-        step = _in_trust_region(
-            damped_step(j0, point.e0, j1, point.value, options.decay[1], damping * scale), radius
-        )
+        step = _in_trust_region(_step(j0, point, j1, task, share * options.decay[1], damping * scale), radius)
         k, t_iter = k + 1, time.perf_counter()
         trial_lam = point.lam - step
         grown = not np.linalg.norm(trial_lam) <= LAMBDA_GROWTH * lam_scale
@@ -86,8 +88,8 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
         if grown:
             log.info("trial step %d: |lambda| = %.3g, past %g x max(|lambda0|, 1): rejected unsimulated",
                      k, np.linalg.norm(trial_lam), LAMBDA_GROWTH)  # fmt: skip
-        met = run.met is not None
-        ok = isinstance(trial, Point) and (trial.err <= point.err or (met and trial.err < 0.5 * options.tol))
+        near = run.met is not None or (bool(point.checks) and point.err < options.tol)  # only tasks left
+        ok = isinstance(trial, Point) and (trial.err <= point.err or (near and trial.err < 0.5 * options.tol))
         if isinstance(trial, Point):
             it = record(
                 run, k, trial.err, trial.value, float(np.linalg.norm(step)), np.nan, trial.sim, t_iter
@@ -95,10 +97,19 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
             it.accepted, it.damping = ok, damping * scale
         if ok:
             return None, trial, k, max(damping / options.damping_factor, MIN_DAMPING)
-        if with_task:
+        if with_task and point.rows is not None and share > MIN_SHARE:
+            share *= 0.25  # a stack's step shrinks before it is dropped: it may be all that is left to do
+        elif with_task:
             with_task = False  # drop the secondary part of the trial step first
         else:
             damping *= options.damping_factor
+
+
+def _step(j0, point: Point, j1, task, gamma1: float, mu: float) -> np.ndarray:
+    """The damped step: Eq. 47's (:func:`damped_step`) or, for a stack, the recursive one (Eq. 23)."""
+    if point.rows is None or j1 is None:
+        return damped_step(j0, point.e0, j1, point.value, gamma1, mu)
+    return stack_step(j0, point.e0, point.rows, *rates(task, gamma1), 1.0, mu)
 
 
 def _in_trust_region(step: np.ndarray, radius: float) -> np.ndarray:

@@ -50,6 +50,7 @@ class Attempt:
     message: str
     stats: tuple[int, int, int] = (0, 0, 0)  # steps, rhs calls, Jacobian calls
     switches: list = field(default_factory=list)  # (time, wheel, new mode of MODES) of each located switch
+    step_x: np.ndarray | None = None  # (t, x) at the start and every accepted step (BDF only), (n, 11)
 
 
 class BudgetExceeded(Exception):

@@ -108,8 +108,9 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
     take and give back, and the loop reads top to bottom as scipy's BDF step does.
 
     The order stays at most ``max_order`` (<= MAX_ORDER; LSODE's maxord).
-    Returns (z_out, status, steps, rhs calls, Jacobians), status SUCCESS, WORK_LIMIT or FAILED;
-    rows of z_out past a failure are NaN.
+    Returns (z_out, status, steps, rhs calls, Jacobians, step_x), status SUCCESS, WORK_LIMIT or
+    FAILED; rows of z_out past a failure are NaN.  step_x holds (t, x) at the start and at every
+    accepted step, one row each (the path the constraint tasks are checked on).
     """
     nz = z0.shape[0]
     n_out = t_out.shape[0]
@@ -132,11 +133,15 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
     z_pred = np.empty(nz)
     work = np.empty((4, nz))  # the corrector's buffers
     psi = np.empty(nz)
+    step_x = np.empty((64, N_STATE + 1))
+    step_x[0, 0] = t
+    step_x[0, 1:] = z0[:N_STATE]
+    n_acc = 1
     while t < t_end:
         if steps >= max_steps:
-            return z_out, WORK_LIMIT, steps, n_rhs, n_jac
+            return z_out, WORK_LIMIT, steps, n_rhs, n_jac, step_x[:n_acc]
         if h_abs < 10.0 * EPS * max(abs(t), 1.0) or not math.isfinite(h_abs):
-            return z_out, FAILED, steps, n_rhs, n_jac
+            return z_out, FAILED, steps, n_rhs, n_jac, step_x[:n_acc]
         steps += 1
         if t + h_abs >= t_end or t_end - (t + h_abs) < 1e-12 * max(1.0, abs(t_end)):
             change_d(diffs, k_ord, (t_end - t) / h_abs)
@@ -175,6 +180,11 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
             continue
         t = t_new
         update_differences(diffs, k_ord, d)
+        if n_acc == step_x.shape[0]:
+            step_x = np.concatenate((step_x, np.empty_like(step_x)))
+        step_x[n_acc, 0] = t
+        step_x[n_acc, 1:] = diffs[0, :N_STATE]
+        n_acc += 1
         while j_out < n_out and t_out[j_out] <= t:
             z_out[j_out] = diffs[0] if t_out[j_out] == t else interpolate(diffs, k_ord, t, h, t_out[j_out])
             j_out += 1
@@ -193,7 +203,7 @@ def _integrate(t_out, z0, p, lam, order, omega, n_sens, rtol, atol, max_steps, m
         k_ord = k_new
         h_abs *= factor
         change_d(diffs, k_ord, factor)
-    return z_out, SUCCESS, steps, n_rhs, n_jac
+    return z_out, SUCCESS, steps, n_rhs, n_jac, step_x[:n_acc]
 
 
 @njit(cache=True, error_model="numpy")
@@ -218,7 +228,7 @@ _STATUS = {
 
 def integrate(system: System, z0: np.ndarray, t_out: np.ndarray) -> Attempt:
     """z at every t_out from z0 at t_out[0], in one compiled call."""
-    z, code, steps, n_rhs, n_jac = _integrate(
+    z, code, steps, n_rhs, n_jac, step_x = _integrate(
         np.ascontiguousarray(t_out, dtype=float),
         z0,
         *system.args,
@@ -231,4 +241,4 @@ def integrate(system: System, z0: np.ndarray, t_out: np.ndarray) -> Attempt:
     message = status.value if status is not SimulationStatus.success else "Integration successful."
     if status is SimulationStatus.success and not np.all(np.isfinite(z)):
         status, message = SimulationStatus.failed, "the state became non-finite"
-    return Attempt(t_out, z, status, f"BDF: {message}", (steps, n_rhs, n_jac))
+    return Attempt(t_out, z, status, f"BDF: {message}", (steps, n_rhs, n_jac), step_x=step_x)

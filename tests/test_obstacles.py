@@ -1,0 +1,137 @@
+"""The constraint tasks (obstacles, torque limit), alone and in a stack (Eq. 23), on Fig. 3's problem."""
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+
+from slipplan.app.config import ConfigError
+from slipplan.app.workflow import validate_jobs
+from slipplan.planning import Status, plan
+from slipplan.planning.objectives import make_task
+from slipplan.planning.obstacles import ObstacleTask, clearances
+from slipplan.planning.torque import TorqueLimitTask
+from slipplan.simulation.simulate import IntegratorOptions, simulate
+from tests.conftest import paper_problem, paper_spec
+
+TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
+DISC = [2.5, -0.6, 0.3]  # conf/experiment/obstacle_park.yaml
+MARGIN = 0.05
+
+
+@pytest.fixture(scope="module")
+def fig3_plan():
+    problem, options = paper_problem("fig3")
+    return problem, plan(problem, options)
+
+
+@pytest.fixture(scope="module", params=["ecsa", "robust"])
+def park_plan(request):
+    spec = paper_spec("obstacle_park", f"planner.method={request.param}")
+    return spec, plan(spec.problem, spec.options)
+
+
+def min_clearance_at_every_step(trajectory, discs) -> float:
+    """The smallest d(t) over the integrator's accepted steps and the stored samples, computed here."""
+    assert trajectory.step_x is not None and len(trajectory.step_x) > 100  # BDF's own steps
+    xy = np.concatenate([trajectory.step_x[:, 1:3], trajectory.x[:, :2]])
+    return float(clearances(xy, np.asarray(discs, dtype=float)).min())
+
+
+def _central_differences(value, lam, h):
+    fd = np.empty_like(lam)
+    for j in range(lam.size):
+        e = np.zeros(lam.size)
+        e[j] = h
+        fd[j] = (value(lam + e) - value(lam - e)) / (2 * h)
+    return fd
+
+
+@pytest.mark.parametrize("task", [ObstacleTask([DISC], MARGIN), TorqueLimitTask(0.6)], ids=lambda t: t.name)
+def test_each_constraint_tasks_jacobian_matches_central_finite_differences(fig3_plan, task):
+    problem, res = fig3_plan  # Fig. 3's plan crosses the disc and peaks at 0.75 N m: both tasks active
+
+    def sim_at(lam):
+        return simulate(problem.model, problem.basis, lam, problem.x0, options=TIGHT, samples=task.samples)
+
+    value, row = task.value_and_jacobian(sim_at(res.lam), problem.basis, res.lam)
+    assert value > 0
+    fd = _central_differences(
+        lambda lam: task.value_and_jacobian(sim_at(lam), problem.basis, lam)[0], res.lam, 1e-6
+    )
+    assert np.linalg.norm(row - fd) <= 1e-5 * np.linalg.norm(fd)
+
+
+def test_fig3s_own_plan_crosses_the_obstacle_park_disc(fig3_plan):
+    _, res = fig3_plan
+    assert res.converged and min_clearance_at_every_step(res.trajectory, [DISC]) < 0
+
+
+def test_on_obstacle_park_each_method_meets_the_target_and_the_margin_at_every_integrator_step(park_plan):
+    spec, res = park_plan
+    assert res.status is Status.converged and res.final_error < spec.options.tol
+    assert min_clearance_at_every_step(res.trajectory, [DISC]) >= MARGIN
+    assert [c.met for c in res.checks] == [True]
+
+
+def test_a_plan_that_cannot_keep_the_margin_is_not_converged_and_says_by_how_much_in_one_line():
+    spec = paper_spec("obstacle_park", "scenario.obstacles=[[5,0,0.3]]", "planner.max_iter=30")  # over y_d
+    res = plan(spec.problem, spec.options)
+    assert res.status is Status.max_iterations
+    stored = re.search(
+        r"The stored plan: obstacles: clearance (\S+) m < objective.margin = 0.05 m \(by (\S+) m\)",
+        res.message,
+    )
+    assert (
+        stored
+        and float(stored[1]) < 0.05
+        and float(stored[2]) == pytest.approx(0.05 - float(stored[1]), abs=1e-3)
+    )
+    assert "\n" not in res.message
+
+
+def test_the_stack_obstacles_then_energy_spends_less_energy_than_obstacles_alone_at_the_margin():
+    runs = {}
+    for objective in (["objective=obstacles"], ["objective=stack", "objective.tasks=[obstacles,energy]"]):
+        spec = paper_spec("obstacle_park", *objective, "planner.stop_rule=secondary")
+        res = plan(spec.problem, spec.options)
+        assert res.converged
+        runs[objective[0]] = (
+            res.trajectory.integrals["energy_int"],
+            min_clearance_at_every_step(res.trajectory, [DISC]),
+        )
+    (e_alone, d_alone), (e_stack, d_stack) = runs["objective=obstacles"], runs["objective=stack"]
+    assert d_alone >= MARGIN and d_stack >= MARGIN
+    assert e_stack < e_alone
+
+
+def test_a_one_task_stack_is_that_tasks_eq_47_for_a_minimising_task():
+    """stack [energy] with gamma1 = 1 takes the energy task's own step (gamma1 = 0.01, 0P 1J#)."""
+    problem, options = paper_problem("table3_1a_energy")
+    alone = plan(problem, options, n_output=0)
+    stack = dataclasses.replace(problem, task=make_task("stack", tasks=["energy"]))
+    stacked = plan(stack, dataclasses.replace(options, decay=(options.decay[0], 1.0)), n_output=0)
+    assert alone.iterations == stacked.iterations
+    np.testing.assert_allclose(stacked.lam, alone.lam, rtol=1e-6)  # the same step, up to rounding
+
+
+@pytest.mark.parametrize(
+    "overrides, key",
+    [
+        (["objective=stack", "objective.tasks=[foo]"], "objective.tasks"),
+        (["objective=stack"], "objective.tasks"),
+        (["objective=obstacles", "objective.margin=-0.1"], "objective.margin"),
+        (["objective=obstacles", "scenario.obstacles=[[1,2]]"], "scenario.obstacles[0]"),
+        (["objective=obstacles", "scenario.obstacles=[[1,2,-0.3]]"], "scenario.obstacles[0]"),
+        (["objective=torque_limit", "objective.torque_limit=0"], "objective.torque_limit"),
+        (
+            ["objective=stack", "objective.tasks=[obstacles,energy]", "objective.decays=[1]"],
+            "objective.decays",
+        ),
+    ],
+)
+def test_a_bad_constraint_key_is_rejected_by_its_name(overrides, key):
+    with pytest.raises(ConfigError) as err:
+        validate_jobs(["experiment=fig3", *overrides], multirun=False)
+    assert str(err.value).startswith(key)
