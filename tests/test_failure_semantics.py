@@ -33,7 +33,7 @@ SCALAR_KEYS = [
     for k in LIMITS
     if k.split(".")[0] in ("robot", "surface", "model", "scenario", "basis", "planner", "n_output")
     and k not in ("planner.decay[0]", "planner.decay[1]", "model.energy_weight", "model.wheel_load")
-    and not k.startswith(("scenario.start", "scenario.target", "basis.lambda0"))
+    and not k.startswith(("scenario.start", "scenario.target", "scenario.obstacles", "basis.lambda0"))
 ]
 ODD_NUMBERS = st.one_of(
     st.sampled_from([math.nan, math.inf, -math.inf, 0.0, -1.0, 1e-300, 1e300, 1e9, -1e9, 0.5, 2.0]),

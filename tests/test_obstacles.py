@@ -1,6 +1,7 @@
 """The constraint tasks (obstacles, torque limit), alone and in a stack (Eq. 23), on Fig. 3's problem."""
 
 import dataclasses
+import functools
 import re
 
 import numpy as np
@@ -17,6 +18,7 @@ from tests.conftest import paper_problem, paper_spec
 
 TIGHT = IntegratorOptions(rtol=1e-11, atol=1e-13)
 DISC = [2.5, -0.6, 0.3]  # conf/experiment/obstacle_park.yaml
+TORQUE = ("objective=torque_limit", "planner.decay=[0.5,null]", "objective.torque_limit=0.6")
 MARGIN = 0.05
 
 
@@ -26,10 +28,16 @@ def fig3_plan():
     return problem, plan(problem, options)
 
 
-@pytest.fixture(scope="module", params=["ecsa", "robust"])
-def park_plan(request):
-    spec = paper_spec("obstacle_park", f"planner.method={request.param}")
+@functools.cache
+def park(method: str):
+    """obstacle_park's plan by ``method``, planned once per session."""
+    spec = paper_spec("obstacle_park", f"planner.method={method}")
     return spec, plan(spec.problem, spec.options)
+
+
+@pytest.fixture(params=["ecsa", "robust", "optimal"])
+def park_plan(request):
+    return park(request.param)
 
 
 def min_clearance_at_every_step(trajectory, discs) -> float:
@@ -135,3 +143,39 @@ def test_a_bad_constraint_key_is_rejected_by_its_name(overrides, key):
     with pytest.raises(ConfigError) as err:
         validate_jobs(["experiment=fig3", *overrides], multirun=False)
     assert str(err.value).startswith(key)
+
+
+def test_the_optimum_around_the_disc_costs_more_energy_than_the_optimum_without_it():
+    _, res = park("optimal")
+    free = paper_spec("fig3", "objective=energy", "planner.method=optimal")
+    without = plan(free.problem, free.options)
+    assert without.converged and min_clearance_at_every_step(without.trajectory, [DISC]) < 0
+    around, direct = res.trajectory.integrals["energy_int"], without.trajectory.integrals["energy_int"]
+    assert direct < around < 1.2 * direct  # docs/planner.md: 0.7955 and 0.8873
+
+
+@pytest.mark.parametrize("method", ["ecsa", "optimal"])
+def test_a_0_6_n_m_torque_limit_on_fig3s_problem_in_order_3_keeps_the_peak_and_meets_the_target(method):
+    spec = paper_spec("fig3", *TORQUE, "basis=fourier3", f"planner.method={method}")
+    res = plan(spec.problem, spec.options)
+    t = np.concatenate([res.trajectory.step_x[:, 0], res.trajectory.t])
+    assert res.converged and res.final_error < spec.options.tol
+    assert np.abs(spec.problem.basis.controls(t, res.lam)).max() <= 0.6
+
+
+def test_fig3s_own_order_2_basis_cannot_keep_0_6_n_m_and_the_status_says_by_how_much_in_one_line():
+    """Its smallest peak on the target is ~0.625 N m (SLSQP, docs/planner.md); the plan peaks at 0.75."""
+    spec = paper_spec("fig3", *TORQUE)
+    res = plan(spec.problem, spec.options)
+    assert res.status is Status.max_iterations and "\n" not in res.message
+    broken = re.search(
+        r"torque_limit: \|u\| (\S+) N m > objective.torque_limit = 0.6 N m \(by (\S+) N m\)", res.message
+    )
+    assert broken and float(broken[1]) > 0.6
+
+
+def test_a_torque_limit_too_low_to_reach_the_target_is_infeasible_in_one_line():
+    spec = paper_spec("fig3", *TORQUE[:-1], "objective.torque_limit=0.1")
+    res = plan(spec.problem, spec.options)
+    assert res.status is Status.infeasible and "\n" not in res.message
+    assert "with |u_i| <= objective.torque_limit = 0.1 N m the robot covers at most" in res.message

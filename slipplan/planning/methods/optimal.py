@@ -16,14 +16,15 @@ import dataclasses
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import BFGS, NonlinearConstraint, minimize
 
 from slipplan.model.dynamics import output_matrix
+from slipplan.planning.inequalities import inequalities, minimise_with_inequalities, minimised
 from slipplan.planning.methods import ecsa, robust
-from slipplan.planning.objectives import SecondaryTask
+from slipplan.planning.methods.optimizer import EvaluationFailed, OptimizerResult, OptimizerStep
+from slipplan.planning.objectives import SecondaryTask, constraint_tasks
 from slipplan.planning.problem import Iteration, Status
 from slipplan.planning.run import Ending, Point, Run, evaluate
 
@@ -35,31 +36,6 @@ RESTARTS = 3  # fresh starts of trust-constr after it stalls on its trust radius
 #: merit reductions fall below the default integration error of y(T), and trust-constr stalls on
 #: xtol (with BDF it did so in 1(b) until atol shrank too; see IntegratorOptions.tightened).
 OPTIMIZER_TOL_FACTOR = 1e-2
-
-
-class EvaluationFailed(Exception):
-    """Raised by the optimizer's maps when a simulation fails; ends the optimization."""
-
-
-@dataclass
-class OptimizerStep:
-    lam: np.ndarray
-    value: float
-    violation: float  # |k(x(T)) - y_d|
-    optimality: float  # the Lagrangian's gradient, infinity norm
-
-
-@dataclass
-class OptimizerResult:
-    lam: np.ndarray
-    value: float
-    optimality: float
-    gtol: float  # the optimality tolerance at the returned point: rel_tol * |grad 1K|_inf there
-    iterations: int
-    message: str
-    stopped: str  # "" or why it stopped early: "time", or the failed evaluation's message
-    steps: list[OptimizerStep] = field(default_factory=list)
-    optimal: bool = False  # it stopped at the optimality test, with the constraint met
 
 
 def iterate(run: Run, task: SecondaryTask | None) -> Ending:
@@ -75,15 +51,16 @@ def iterate(run: Run, task: SecondaryTask | None) -> Ending:
             None,
             f"The warm start ({source}) did not converge; nothing to optimize.",
         )
-    lam_w = warm.met[0]
+    lam_w, own = warm.met[0], minimised(problem.task, problem.model.energy_weight)
     run.iteration_options = options.simulation.tightened(OPTIMIZER_TOL_FACTOR)
-    start = evaluate(run, len(run.history), lam_w, problem.task)
+    start = evaluate(run, len(run.history), lam_w, own)
     if not isinstance(start, Point):
         return Status.integrator_failure, None, f"The warm start's plan: {start.message}"
     run.warm_start = f"{source} (stop_rule=first), {len(warm.history)} iterations, 1K = {start.value:.6g}"
-    point = _cached_points(run, start)
+    point = _cached_points(run, start, own)
     c = output_matrix(run.p)
-    found = minimise_on_target(
+    bounds = inequalities(problem.task, point, problem.basis)  # the constraint tasks' (none: [])
+    found = (minimise_with_inequalities if bounds else minimise_on_target)(
         lambda lam: (point(lam).value, point(lam).j1),
         lambda lam: (point(lam).e0, c @ point(lam).sim.jacobian),
         lam_w,
@@ -91,7 +68,8 @@ def iterate(run: Run, task: SecondaryTask | None) -> Ending:
         constraint_tol=0.1 * options.tol,
         max_iter=options.optimizer_max_iter,
         deadline=run.deadline,
-        hessian=getattr(problem.task, "hessian", lambda basis: None)(problem.basis),
+        hessian=getattr(own, "hessian", lambda basis: None)(problem.basis),
+        **({"inequalities": bounds} if bounds else {}),
     )
     previous = lam_w
     for step in found.steps:
@@ -101,28 +79,33 @@ def iterate(run: Run, task: SecondaryTask | None) -> Ending:
             Iteration(k, step.violation, step.value, size, np.nan, 0, 0.0, optimality=step.optimality)
         )
         previous = step.lam
-    return _verify_optimum(run, found, start)
+    return _verify_optimum(run, found, start, own)
 
 
 def _warm_start(run: Run, task) -> tuple[Run, str, Ending]:
-    """This config's plan by each of WARM_STARTS under stop_rule 'first', until one converges or time ends."""
-    for name, method in WARM_STARTS.items():
-        options = dataclasses.replace(run.options, method=name, stop_rule="first")
-        warm = Run(run.problem, options, run.deadline)
-        ending = method.iterate(warm, task)
-        run.absorb(warm)
-        if warm.met is not None or ending[0] is Status.time_limit:
-            break
-    return warm, name, ending
+    """This config's plan by each of WARM_STARTS under stop_rule 'first', until one converges or time ends;
+    then, if the problem has constraint tasks, Eq. 46's plan without them (the optimizer enforces them)."""
+    tries = [(run.problem, task, "")]
+    if constraint_tasks(run.problem.task):
+        tries.append((dataclasses.replace(run.problem, task=None), None, " without the constraint tasks"))
+    for problem, with_task, note in tries:
+        for name, method in WARM_STARTS.items():
+            options = dataclasses.replace(run.options, method=name, stop_rule="first")
+            warm = Run(problem, options, run.deadline)
+            ending = method.iterate(warm, with_task)
+            run.absorb(warm)
+            if warm.met is not None or ending[0] is Status.time_limit:
+                return warm, name + note, ending
+    return warm, name + note, ending
 
 
-def _cached_points(run: Run, start: Point) -> Callable[[np.ndarray], Point]:
+def _cached_points(run: Run, start: Point, own) -> Callable[[np.ndarray], Point]:
     """lambda -> its evaluated iterate, simulating each new lambda once (the maps ask in pairs)."""
     points: dict[bytes, Point] = {start.lam.tobytes(): start}
 
     def point(lam):
         if lam.tobytes() not in points:
-            pt = evaluate(run, len(run.history), lam.copy(), run.problem.task)
+            pt = evaluate(run, len(run.history), lam.copy(), own)
             if not isinstance(pt, Point):
                 raise EvaluationFailed(pt.message)
             points.clear()
@@ -132,14 +115,14 @@ def _cached_points(run: Run, start: Point) -> Callable[[np.ndarray], Point]:
     return point
 
 
-def _verify_optimum(run: Run, found: OptimizerResult, start: Point) -> Ending:
+def _verify_optimum(run: Run, found: OptimizerResult, start: Point, own) -> Ending:
     """Re-simulate the optimizer's plan; keep it if it meets the target and beats the warm start."""
     tol, k = run.options.tol, len(run.history)
-    check = evaluate(run, k, np.asarray(found.lam, dtype=float), run.problem.task)
+    check = evaluate(run, k, np.asarray(found.lam, dtype=float), own)
     run.consider(start.lam, start.err, start.y, k)
     run.met = (start.lam.copy(), start.err, start.y, k)
     what = f"Warm start: {run.warm_start}. Optimizer: {found.message.strip()}"
-    if not isinstance(check, Point) or not check.err < tol or check.value > start.value:
+    if not isinstance(check, Point) or not check.err < tol or (check.value > start.value and start.feasible):
         miss = (
             check.message
             if not isinstance(check, Point)
