@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from slipplan.app.config import ConfigError
+from slipplan.app.store import summary_frame
 from slipplan.app.workflow import validate_jobs
 from slipplan.planning import Status, plan
 from slipplan.planning.objectives import make_task
@@ -81,6 +82,16 @@ def test_on_obstacle_park_each_method_meets_the_target_and_the_margin_at_every_i
     assert res.status is Status.converged and res.final_error < spec.options.tol
     assert min_clearance_at_every_step(res.trajectory, [DISC]) >= MARGIN
     assert [c.met for c in res.checks] == [True]
+
+
+def test_the_summary_stores_the_plans_min_clearance_and_peak_torque(park_plan):
+    spec, res = park_plan
+    row = summary_frame(spec, res).iloc[0]
+    assert row["min_clearance"] == pytest.approx(
+        min_clearance_at_every_step(res.trajectory, [DISC]), abs=1e-12
+    )
+    t = np.concatenate([res.trajectory.step_x[:, 0], res.trajectory.t])
+    assert np.abs(spec.problem.basis.controls(t, res.lam)).max() <= row["peak_torque"] < 3.0
 
 
 def test_a_plan_that_cannot_keep_the_margin_is_not_converged_and_says_by_how_much_in_one_line():

@@ -225,6 +225,8 @@ def _outcome(result: PlanResult) -> dict:
         "max_simulation_s": result.max_simulation_s,
         "warm_start": result.warm_start,
         "optimality": result.optimality,
+        "peak_torque": result.peak_torque,
+        "min_clearance": result.min_clearance,
         "wall_s": result.wall_s,
     }
 

@@ -20,6 +20,7 @@ from slipplan.planning.objectives import constraint_tasks
 from slipplan.planning.problem import N_OUTPUT, PlannerOptions, PlanningProblem, PlanResult, Status, validate
 from slipplan.planning.reachability import out_of_reach, out_of_torque_reach
 from slipplan.planning.run import Run
+from slipplan.planning.torque import peak_torque
 
 log = logging.getLogger("slipplan.planning")
 
@@ -99,6 +100,8 @@ def _store_verified_trajectory(run: Run, result: PlanResult, k_best: int, n_outp
             f"{result.final_error:.3g} >= tol = {tol:g}."
         ).strip()
     result.checks = [t.check(traj, run.problem.basis, result.lam) for t in constraint_tasks(run.problem.task)]
+    result.peak_torque = peak_torque(traj, run.problem.basis, result.lam)
+    result.min_clearance = next((c.worst for c in result.checks if c.task == "obstacles"), np.nan)
     if result.status is Status.converged and unmet(result.checks):
         result.status = Status.constraint_unmet
         result.detail = f"{result.detail} {unmet(result.checks)}".strip()

@@ -168,6 +168,8 @@ class PlanResult:
     optimality: float = np.nan  # optimal: the optimizer's measure at the returned plan
     iterate_error: float = np.nan  # |0e| of the returned iterate in its own simulation
     checks: list = dataclasses.field(default_factory=list)  # the constraint tasks' Checks of the stored plan
+    peak_torque: float = np.nan  # max |u_i| of the stored plan [N m]
+    min_clearance: float = np.nan  # min d(t) over the stored trajectory's steps [m]; NaN without discs
 
     @property
     def converged(self) -> bool:

@@ -46,13 +46,17 @@ class TorqueLimitTask:
 
     def check(self, sim, basis, lam) -> Check:
         """The largest |u_i| over the integrator's steps, the samples and the task's grid."""
-        t_path, _ = path_points(sim)
-        t = np.union1d(t_path, np.linspace(0.0, basis.horizon, SAMPLES))
+        t = _check_times(sim, basis)
         u = np.abs(basis.controls(t, lam))
         j, i = np.unravel_index(int(np.argmax(u)), u.shape)
         return Check(self.name, float(u[j, i]), self.limit, float(t[j]), f"wheel {i + 1}", lower=False)
 
 
-def peak_torque(basis, lam) -> float:
-    """max_i,t |u_i(t)| on the task's grid [N m]: the summary's ``peak_torque``."""
-    return float(np.abs(basis.controls(np.linspace(0.0, basis.horizon, SAMPLES), lam)).max())
+def peak_torque(sim, basis, lam) -> float:
+    """max_i,t |u_i(t)| [N m] where :meth:`TorqueLimitTask.check` looks (the summary's ``peak_torque``)."""
+    return float(np.abs(basis.controls(_check_times(sim, basis), lam)).max())
+
+
+def _check_times(sim, basis) -> np.ndarray:
+    """The simulation's integrator steps and samples and the task's grid, in time order."""
+    return np.union1d(path_points(sim)[0], np.linspace(0.0, basis.horizon, SAMPLES))
