@@ -5,8 +5,10 @@ import functools
 import re
 
 import numpy as np
+import pandas as pd
 import pytest
 
+from slipplan.analysis.obstacles import obstacle_outcomes
 from slipplan.app.config import ConfigError
 from slipplan.app.store import summary_frame
 from slipplan.app.workflow import validate_jobs
@@ -190,3 +192,34 @@ def test_a_torque_limit_too_low_to_reach_the_target_is_infeasible_in_one_line():
     res = plan(spec.problem, spec.options)
     assert res.status is Status.infeasible and "\n" not in res.message
     assert "with |u_i| <= objective.torque_limit = 0.1 N m the robot covers at most" in res.message
+
+
+def test_the_obstacle_outcomes_count_per_method_the_runs_that_met_the_target_and_the_margin():
+    summary = pd.DataFrame(
+        {
+            "run_id": ["a", "b", "c", "d"],
+            "method": ["ecsa", "ecsa", "robust", "robust"],
+            "final_error": [5e-5, 5e-5, 2e-5, 1e-3],
+            "tol": [1e-4] * 4,
+            "min_clearance": [0.06, 0.04, -0.1, 0.2],
+            "margin": [0.05] * 4,
+            "converged": [True, False, False, False],
+            "energy_int": [1.0, 2.0, 3.0, 5.0],
+        }
+    )
+    table = obstacle_outcomes(summary).set_index("method")
+    assert table.loc["ecsa", ["runs", "target_met", "margin_met", "both_met", "converged"]].tolist() == [
+        2,
+        2,
+        1,
+        1,
+        1,
+    ]
+    assert table.loc["robust", ["runs", "target_met", "margin_met", "both_met", "converged"]].tolist() == [
+        2,
+        1,
+        1,
+        0,
+        0,
+    ]
+    assert table.loc["robust", "median_energy"] == 4.0

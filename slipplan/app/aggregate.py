@@ -3,6 +3,7 @@
 slipplan-aggregate summary --out results/summary.parquet results/runs/*/summary.parquet
 slipplan-aggregate table3 --summary results/summary.parquet --out-prefix results/table3
 slipplan-aggregate robustness --out results/robustness.parquet results/runs/<run_id> ...
+slipplan-aggregate obstacles --out-prefix results/obstacles/outcomes results/obstacles/summary.parquet
 """
 
 from __future__ import annotations
@@ -64,6 +65,9 @@ def main(argv: list[str] | None = None) -> None:
     c = sub.add_parser("calibration", help="Table 3's 0S rows over the open values (conf/sweep/calibration)")
     c.add_argument("--out-prefix", required=True)
     c.add_argument("inputs", nargs="+", help="summary Parquet files of the calibration runs")
+    o = sub.add_parser("obstacles", help="per method: target and margin met (conf/sweep/obstacles)")
+    o.add_argument("--out-prefix", required=True)
+    o.add_argument("inputs", nargs="+", help="summary Parquet files of the obstacle runs")
     r = sub.add_parser("robustness", help="each stored plan run open loop on every surface and perturbation")
     r.add_argument("--out", required=True)
     r.add_argument("runs", nargs="+", help="run directories (config.yaml + summary.parquet)")
@@ -77,6 +81,12 @@ def main(argv: list[str] | None = None) -> None:
         csv = prefix.with_name(prefix.name + "_scores.csv")
         write_atomic(csv, lambda tmp: ranked.to_csv(tmp, index=False))
         write_parquet(table, prefix.with_suffix(".parquet"), inputs_provenance(args.inputs), vouch_for=[csv])
+    elif args.cmd == "obstacles":
+        from slipplan.analysis.obstacles import obstacle_outcomes, outcomes_markdown
+
+        table, md = obstacle_outcomes(combine(args.inputs)), Path(args.out_prefix).with_suffix(".md")
+        write_atomic(md, lambda tmp: Path(tmp).write_text(outcomes_markdown(table)))
+        write_parquet(table, md.with_suffix(".parquet"), inputs_provenance(args.inputs), vouch_for=[md])
     elif args.cmd == "robustness":
         paths = [str(Path(d) / "summary.parquet") for d in args.runs]
         write_parquet(robustness_table(args.runs), Path(args.out), inputs_provenance(paths))

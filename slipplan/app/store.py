@@ -24,6 +24,7 @@ import pyarrow.parquet as pq
 from slipplan.app.atomic import write_atomic
 from slipplan.app.integrity import PROVENANCE_KEY, content_digest, damage, digests
 from slipplan.model.dynamics import MODES as WHEEL_MODES
+from slipplan.planning.objectives import constraint_tasks
 from slipplan.planning.problem import PlanResult
 from slipplan.simulation.augmented import INTEGRAL_NAMES
 
@@ -198,6 +199,8 @@ def _asked(spec) -> dict:
         "fourier_order": p.basis.order,
         "decay0": float(o.decay[0]),
         "decay1": float(o.decay[1]),
+        "tol": o.tol,
+        "margin": next((t.margin for t in constraint_tasks(p.task) if t.name == "obstacles"), np.nan),
         "T": p.basis.horizon,
         "x0": [float(v) for v in p.x0],
         "y_target": [float(v) for v in p.target],
