@@ -3,6 +3,7 @@
 import dataclasses
 import functools
 import re
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -223,3 +224,14 @@ def test_the_obstacle_outcomes_count_per_method_the_runs_that_met_the_target_and
         0,
     ]
     assert table.loc["robust", "median_energy"] == 4.0
+
+
+def test_the_obstacle_figure_draws_fig3s_plan_and_each_methods_path_with_the_disc(fig3_plan, tmp_path):
+    from slipplan.app.store import write_run
+    from slipplan.figures.obstacles import obstacles_figure
+
+    fig3 = paper_spec("fig3")
+    runs = [write_run(fig3, fig3_plan[1], tmp_path / "runs")]
+    runs += [write_run(*park(method), tmp_path / "runs") for method in ("ecsa", "optimal")]
+    paths = obstacles_figure([str(r) for r in runs], tmp_path / "obstacles")
+    assert all(Path(p).stat().st_size > 10_000 for p in paths)

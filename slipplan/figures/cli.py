@@ -2,6 +2,7 @@
 
 slipplan-figure fig7 --run results/runs/<id> --overlay results/runs/<id0S> --out paper_figures/fig7
 slipplan-figure study --summary results/study/summary.parquet --out paper_figures/study_integrals
+slipplan-figure obstacles --runs results/runs/<fig3> results/runs/<id> ... --out paper_figures/obstacles
 slipplan-figure fig3 --run results/runs/<id> --out paper_figures/fig3
     --then table3 --table results/table3.parquet --out paper_figures/table3
 
@@ -58,6 +59,7 @@ FIGURES = {
     ),
     "study": Entry("study", ("summary",), lambda m, a: m.study_figure(parquet(a.summary), a.out)),
     "slip_accrual": Entry("accrual", ("runs",), lambda m, a: m.accrual_figure(a.runs, a.out)),
+    "obstacles": Entry("obstacles", ("runs",), lambda m, a: m.obstacles_figure(a.runs, a.out)),
     "tracking": Entry("tracking", ("table",), lambda m, a: m.tracking_figure(parquet(a.table), a.out)),
     "tracking_detail": Entry(
         "tracking", ("table",), lambda m, a: m.tracking_detail_figure(parquet(a.table), a.out)
@@ -75,7 +77,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--optimum", help="the optimal plan's run directory, drawn dotted where it differs")
     ap.add_argument("--summary", help="study summary Parquet (for `study`)")
     ap.add_argument("--table", help="results/table3.parquet, robustness.parquet, calibration.parquet, ...")
-    ap.add_argument("--runs", nargs="*", help="run directories (for `slip_accrual`)")
+    ap.add_argument("--runs", nargs="*", help="run directories (for `slip_accrual`, `obstacles`)")
     ap.add_argument("--trajectories", help="results/tracking/trajectories.parquet (for `tracking_paths`)")
     ap.add_argument(
         "--case",
