@@ -205,6 +205,8 @@ def main() -> None:
     fig3_bdf, fig3_lsoda = with_integrator(opts, "BDF"), with_integrator(opts, "LSODA")
     new, old, ratio = paired_median_times(lambda: plan(problem, fig3_bdf), lambda: plan(problem, fig3_lsoda))
     results |= {"planning_fig3_s": new, "planning_fig3_lsoda_s": old, "speedup_planning_fig3": ratio}
+    park = experiment_spec("obstacle_park", "planner.method=robust")
+    results["planning_obstacle_park_s"] = median_time(lambda: plan(park.problem, park.options), repeats=5)
     ice = to_run_spec(
         compose_run(["surface=ice", "scenario=task_park", "basis=fourier3", "planner.method=robust"])
     )
