@@ -144,7 +144,7 @@ def test_a_one_task_stack_is_that_tasks_eq_47_for_a_minimising_task():
         (["objective=stack", "objective.tasks=[foo]"], "objective.tasks"),
         (["objective=stack"], "objective.tasks"),
         (["objective=obstacles", "objective.margin=-0.1"], "objective.margin"),
-        (["objective=obstacles", "scenario.obstacles=[[1,2]]"], "scenario.obstacles[0]"),
+        (["scenario.obstacles=[[1,2]]"], "scenario.obstacles[0]"),  # checked whatever the objective
         (["objective=obstacles", "scenario.obstacles=[[1,2,-0.3]]"], "scenario.obstacles[0]"),
         (["objective=torque_limit", "objective.torque_limit=0"], "objective.torque_limit"),
         (
@@ -235,3 +235,24 @@ def test_the_obstacle_figure_draws_fig3s_plan_and_each_methods_path_with_the_dis
     runs += [write_run(*park(method), tmp_path / "runs") for method in ("ecsa", "optimal")]
     paths = obstacles_figure([str(r) for r in runs], tmp_path / "obstacles")
     assert all(Path(p).stat().st_size > 10_000 for p in paths)
+
+
+@pytest.mark.e2e
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("objective=stack objective.tasks=[foo]", "objective.tasks"),
+        ("scenario.obstacles=[[1,2]]", "scenario.obstacles[0]"),
+    ],
+)
+def test_a_bad_constraint_key_on_the_command_line_exits_2_naming_it(override, key, tmp_path):
+    import subprocess
+    import sys
+
+    slipplan = Path(sys.executable).parent / "slipplan"
+    res = subprocess.run(
+        [str(slipplan), "objective=stack", override, f"output_root={tmp_path}"],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 2 and key in res.stderr and len(res.stderr.strip().splitlines()) == 1

@@ -12,6 +12,7 @@ from slipplan.model.params import SlipModel
 from slipplan.model.robot import Robot
 from slipplan.model.surfaces import SURFACES, Surface
 from slipplan.planning.objectives import make_task
+from slipplan.planning.obstacles import checked_obstacles
 from slipplan.planning.problem import PlanningProblem
 from slipplan.validation import check, check_each, require
 
@@ -57,11 +58,12 @@ def planning_problem(d: dict) -> PlanningProblem:
 def secondary_task(d: dict, model: SlipModel):
     """The ``objective`` section's task (None for "none"), with the scenario's discs."""
     ob = d["objective"]
+    obstacles = checked_obstacles(d["scenario"].get("obstacles") or [])  # checked with any objective
     limit = model.robot.torque_limit if ob.get("torque_limit") is None else ob["torque_limit"]
     return make_task(
         ob["name"],
         model.energy_weight,
-        obstacles=d["scenario"].get("obstacles") or [],
+        obstacles=obstacles,
         margin=ob.get("margin", 0.05),
         torque_limit=limit,
         tasks=ob.get("tasks") or [],
