@@ -256,3 +256,17 @@ def test_a_bad_constraint_key_on_the_command_line_exits_2_naming_it(override, ke
         text=True,
     )
     assert res.returncode == 2 and key in res.stderr and len(res.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_every_run_of_the_obstacles_sweep_meets_its_target_and_its_margin():
+    """docs/planner.md's sweep table: 18 runs, each method 6 of 6."""
+    from slipplan.app.config import spec_of
+    from slipplan.app.workflow import sweep_index
+
+    rows = []
+    for run in sweep_index("obstacles"):
+        spec = spec_of(run["config"])
+        res = plan(spec.problem, spec.options)
+        rows.append((spec.options.method, res.converged, res.min_clearance >= MARGIN))
+    assert len(rows) == 18 and all(converged and kept for _, converged, kept in rows), rows

@@ -8,7 +8,10 @@ after an accepted step and grows by it after a rejected one; past ``damping_max`
 carry the torques far from where the linearisation held (on ice an undamped first step of
 |dlambda| = 240, ~170 N m, left a reachable target at a stall).  The secondary task's step goes
 through the damped null-space projector I - 0J^T (0G + mu I)^-1 0J
-(:func:`slipplan.planning.steps.damped_step`) and is dropped from a rejected trial first.  One
+(:func:`slipplan.planning.steps.damped_step`) and is dropped from a rejected trial first; a stack's
+(:mod:`slipplan.planning.stack`) is quartered first, and within CORRECTION_RADIUS tol of the target a
+rejected trial gets one damped step of the primary task alone and is accepted if it then passes and
+lowers the highest unmet task of the stack (a second-order correction).  One
 record per simulation: its |0e|, the step and damping that produced its lambda, and whether it
 was accepted.
 """
@@ -33,6 +36,7 @@ ADVICE = {Status.max_iterations: "Raise planner.max_iter or planner.trust_radius
 LAMBDA_GROWTH = 1e3  # a trial |lambda| this many times max(|lambda0|, 1) is rejected unsimulated
 MIN_DAMPING = 1e-12  # the relative damping never shrinks below this
 MIN_SHARE = 0.01  # a stack's step is dropped once quartered below this share of itself
+CORRECTION_RADIUS = 10.0  # a stack's rejected trial from within this many tol of the target is corrected
 
 
 def iterate(run: Run, task: SecondaryTask | None) -> Ending:
@@ -95,6 +99,16 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
                 run, k, trial.err, trial.value, float(np.linalg.norm(step)), np.nan, trial.sim, t_iter
             )
             it.accepted, it.damping = ok, damping * scale
+        correct = point.rows is not None and point.err < CORRECTION_RADIUS * options.tol
+        if not ok and with_task and correct and isinstance(trial, Point):
+            trial, k = _corrected(run, k, trial, damping * scale, task), k + 1  # back onto the target
+            ok = (
+                isinstance(trial, Point)
+                and _gains(trial, point)
+                and (trial.err <= point.err or (near and trial.err < 0.5 * options.tol))
+            )
+            if isinstance(trial, Point):
+                run.history[-1].accepted = ok
         if ok:
             return None, trial, k, max(damping / options.damping_factor, MIN_DAMPING)
         if with_task and point.rows is not None and share > MIN_SHARE:
@@ -103,6 +117,30 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
             with_task = False  # drop the secondary part of the trial step first
         else:
             damping *= options.damping_factor
+
+
+def _corrected(run: Run, k: int, trial: Point, mu: float, task):
+    """A stack's rejected trial moved back toward the target by one damped step of the primary task
+    alone (a second-order correction: the task's step left the linearisation of 0e), or None."""
+    t_iter = time.perf_counter()
+    j0 = output_matrix(run.p) @ trial.sim.jacobian
+    correction = damped_step(j0, trial.e0, None, 0.0, 0.0, mu)
+    point = evaluate(run, k + 1, trial.lam - correction, task)
+    if not isinstance(point, Point):
+        return None
+    it = record(
+        run, k + 1, point.err, point.value, float(np.linalg.norm(correction)), np.nan, point.sim, t_iter
+    )
+    it.damping = mu
+    return point
+
+
+def _gains(trial: Point, point: Point) -> bool:
+    """The trial lowers the highest-priority task of the stack that ``point`` leaves unmet (1K > 0)."""
+    for (before, _), (after, _) in zip(point.rows, trial.rows, strict=True):
+        if before > 0:
+            return after < before
+    return False
 
 
 def _step(j0, point: Point, j1, task, gamma1: float, mu: float) -> np.ndarray:
