@@ -270,3 +270,18 @@ def test_every_run_of_the_obstacles_sweep_meets_its_target_and_its_margin():
         res = plan(spec.problem, spec.options)
         rows.append((spec.options.method, res.converged, res.min_clearance >= MARGIN))
     assert len(rows) == 18 and all(converged and kept for _, converged, kept in rows), rows
+
+
+def test_the_optimum_with_a_disc_off_the_examples_converges_and_keeps_the_margin():
+    """Case 1(a) (task_park, order 3) with a disc on its plan's midpoint, given on the command line."""
+    spec = paper_spec(
+        "table3_1a",
+        "scenario.obstacles=[[1.294,-0.364,0.2]]",
+        "objective=obstacles",
+        "planner.method=optimal",
+    )
+    res = plan(spec.problem, spec.options)
+    assert res.converged and min_clearance_at_every_step(res.trajectory, [[1.294, -0.364, 0.2]]) >= MARGIN
+    assert res.trajectory.integrals["energy_int"] == pytest.approx(
+        0.1962, abs=1e-4
+    )  # 1(a)'s optimum: not binding

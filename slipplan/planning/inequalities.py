@@ -11,7 +11,7 @@ and each constraint task becomes inequalities g(lambda) >= 0 at fixed nodes on [
 The offsets leave room between the nodes: the plan is then checked at every integrator step of
 its re-simulation (:mod:`slipplan.planning.constraint`).  With inequalities the optimizer is
 scipy's SLSQP (trust-constr's interior point crept along its barrier, an iteration a second, on
-Fig. 3's problem), and its first-order measure is computed here from SLSQP's multipliers.
+Fig. 3's problem), and its first-order measure is computed here (:func:`first_order`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import lsq_linear, minimize
 
 from slipplan.planning.methods.optimizer import EvaluationFailed, OptimizerResult, OptimizerStep
 from slipplan.planning.objectives import EnergyTask, constraint_tasks
@@ -27,7 +27,9 @@ from slipplan.planning.obstacles import AIM_OFFSET
 from slipplan.planning.torque import AIM_SHARE
 
 TORQUE_NODES = 401  # 10 ms apart at T = 4 s
-FTOL = 1e-9  # SLSQP's stop on the objective's change; the first-order test below decides
+FTOL = 1e-12  # SLSQP's own stop on the objective's change; the first-order test decides before it
+ACTIVE = 1e-6  # an inequality g <= this (m, N m) is active for the multipliers' estimate
+FEASIBLE = 1e-9  # every g >= -this: the nodes' inequalities hold
 
 
 def minimised(task, energy_weight):
@@ -68,48 +70,64 @@ def minimise_with_inequalities(objective, constraint, lam0, *, rel_tol, constrai
                                hessian=None, inequalities=()) -> OptimizerResult:  # fmt: skip
     """SLSQP: min ``objective`` with ``constraint(lam)[0] = 0`` and every g >= 0 of ``inequalities``.
 
-    The same maps and result as :func:`~slipplan.planning.methods.optimal.minimise_on_target`
-    (``hessian`` is not used); optimal means the Lagrangian's gradient (inf-norm) at the result is
-    at most ``rel_tol`` times the objective's, with max |residual| < constraint_tol and every g >= 0.
+    The same maps and result as :func:`~slipplan.planning.methods.optimal.minimise_on_target`.
+    SLSQP works in x = S lambda, S = sqrt(diag(hessian)) where the objective has its exact Hessian
+    (the energy's Q, diagonal): its first quasi-Newton model, the identity, is then exact (in lambda
+    a first step of about Q lambda went far enough to leave the integrator minutes in its Radau
+    fallback).  It stops at the first iterate that passes :func:`first_order`'s test with the
+    constraint within ``constraint_tol``.
     """
+    lam0 = np.asarray(lam0, dtype=float)
+    scale = np.sqrt(np.diag(hessian(lam0))) if hessian is not None else np.ones_like(lam0)
     steps: list[OptimizerStep] = []
-    cons = [{"type": "eq", "fun": lambda lam: constraint(lam)[0], "jac": lambda lam: constraint(lam)[1]}]
-    cons += [
-        {"type": "ineq", "fun": lambda lam, g=g: g(lam)[0], "jac": lambda lam, g=g: g(lam)[1]}
-        for g in inequalities
-    ]
+    state = {"optimal": False, "gtol": np.inf}
 
-    def record(lam):
-        steps.append(
-            OptimizerStep(lam.copy(), objective(lam)[0], float(np.linalg.norm(constraint(lam)[0])), np.nan)
+    def scaled(fn):  # a map (value, d/dlambda) of lambda as (value, d/dx) of x
+        return lambda x: (fn(x / scale)[0], fn(x / scale)[1] / scale)
+
+    maps = [("eq", scaled(constraint))] + [("ineq", scaled(g)) for g in inequalities]
+    cons = [{"type": kind, "fun": lambda x, m=m: m(x)[0], "jac": lambda x, m=m: m(x)[1]} for kind, m in maps]
+    f = scaled(objective)
+
+    def stop_test(x):
+        lam = x / scale
+        measure, state["gtol"], feasible = first_order(objective, constraint, inequalities, lam, rel_tol)
+        residual = constraint(lam)[0]
+        state["optimal"] = (
+            measure <= state["gtol"] and feasible and float(np.max(np.abs(residual))) < constraint_tol
         )
-        if time.perf_counter() > deadline:
+        steps.append(OptimizerStep(lam, objective(lam)[0], float(np.linalg.norm(residual)), measure))
+        if state["optimal"] or time.perf_counter() > deadline:
             raise StopIteration
 
     try:
-        res = minimize(lambda lam: objective(lam)[0], np.asarray(lam0, dtype=float), method="SLSQP",
-                       jac=lambda lam: objective(lam)[1], constraints=cons, callback=record,
-                       options={"maxiter": max_iter, "ftol": FTOL})  # fmt: skip
+        options = {"maxiter": max_iter, "ftol": FTOL}
+        res = minimize(lambda x: f(x)[0], lam0 * scale, jac=lambda x: f(x)[1], method="SLSQP",
+                       constraints=cons, callback=stop_test, options=options)  # fmt: skip
     except EvaluationFailed as err:
         last = steps[-1] if steps else OptimizerStep(lam0, np.nan, np.nan, np.inf)
         return OptimizerResult(last.lam, last.value, np.inf, np.inf, len(steps), str(err), str(err), steps)
-    lam = res.x
-    measure, gtol, feasible = _first_order(objective, constraint, inequalities, lam, res.multipliers, rel_tol)
-    optimal = measure <= gtol and feasible and float(np.max(np.abs(constraint(lam)[0]))) < constraint_tol
-    stopped = "time" if time.perf_counter() > deadline and not optimal else ""
-    return OptimizerResult(lam, float(res.fun), measure, gtol, int(res.nit), f"SLSQP: {res.message}", stopped,
-                           steps, optimal)  # fmt: skip
+    last = steps[-1] if steps else OptimizerStep(lam0, np.nan, np.nan, np.inf)
+    stopped = "time" if time.perf_counter() > deadline and not state["optimal"] else ""
+    return OptimizerResult(last.lam, last.value, last.optimality, state["gtol"], len(steps),
+                           f"SLSQP: {res.message}", stopped, steps, state["optimal"])  # fmt: skip
 
 
-def _first_order(objective, constraint, inequalities, lam, multipliers, rel_tol: float):
-    """(|grad f - A^T mu|_inf, rel_tol |grad f|_inf, every g >= -1e-9) with SLSQP's multipliers mu."""
+def first_order(objective, constraint, inequalities, lam, rel_tol: float):
+    """(|grad f - A_e^T mu - G_a^T nu|_inf, rel_tol |grad f|_inf, every g >= -FEASIBLE).
+
+    The multipliers are the least-squares ones with nu >= 0 on the active inequalities (g <= ACTIVE),
+    computed here from the maps alone."""
     _, grad = objective(lam)
     rows, values = [constraint(lam)[1]], []
     for g in inequalities:
         value, jac = g(lam)
-        rows.append(jac)
+        rows.append(jac[value <= ACTIVE])
         values.append(value)
     a = np.vstack(rows)
-    measure = float(np.max(np.abs(grad - a.T @ np.asarray(multipliers)[: a.shape[0]])))
-    feasible = all(float(np.min(v)) >= -1e-9 for v in values)
+    n_eq = rows[0].shape[0]
+    lower = np.r_[np.full(n_eq, -np.inf), np.zeros(a.shape[0] - n_eq)]
+    fit = lsq_linear(a.T, grad, bounds=(lower, np.full(a.shape[0], np.inf)))
+    measure = float(np.max(np.abs(grad - a.T @ fit.x)))
+    feasible = all(float(np.min(v)) >= -FEASIBLE for v in values)
     return measure, rel_tol * max(float(np.max(np.abs(grad))), 1e-300), feasible
