@@ -285,3 +285,21 @@ def test_the_optimum_with_a_disc_off_the_examples_converges_and_keeps_the_margin
     assert res.trajectory.integrals["energy_int"] == pytest.approx(
         0.1962, abs=1e-4
     )  # 1(a)'s optimum: not binding
+
+
+def test_a_plan_whose_verified_re_simulation_breaks_a_constraint_is_constraint_unmet_in_one_line():
+    """The iterations see the margin met; the check of the verified trajectory asks for 1 m more."""
+    from slipplan.planning.constraint import Check
+
+    class StricterOnTheVerifiedPlan(ObstacleTask):
+        def check(self, sim, basis, lam):
+            found = super().check(sim, basis, lam)
+            verified = sim.sensitivities is None and sim.t.size > 2
+            return dataclasses.replace(found, bound=found.bound + 1.0) if verified else found
+
+    spec = paper_spec("obstacle_park")
+    problem = dataclasses.replace(spec.problem, task=StricterOnTheVerifiedPlan([DISC], MARGIN))
+    res = plan(problem, spec.options)
+    assert res.status is Status.constraint_unmet and res.final_error < spec.options.tol
+    assert "obstacles: clearance" in res.message and "< objective.margin = 1.05 m (by " in res.message
+    assert "\n" not in res.message and isinstance(res.checks[0], Check)

@@ -13,6 +13,7 @@ template: |-
   Examples:
     slipplan experiment=fig3                                   one of the paper's runs (results/single/)
     slipplan surface=snow scenario.T=6 objective=energy         a run of your own
+    slipplan experiment=obstacle_park planner.method=optimal    around a disc (scenario.obstacles, objective.margin)
     slipplan -m surface=snow,ice basis.order=2,3 output_root=results/my_study
                                                                every combination; ends with results/my_study/summary.parquet
 
