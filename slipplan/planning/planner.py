@@ -101,7 +101,8 @@ def _store_verified_trajectory(run: Run, result: PlanResult, k_best: int, n_outp
         ).strip()
     result.checks = [t.check(traj, run.problem.basis, result.lam) for t in constraint_tasks(run.problem.task)]
     result.peak_torque = peak_torque(traj, run.problem.basis, result.lam)
-    result.min_clearance = next((c.worst for c in result.checks if c.task == "obstacles"), np.nan)
+    clearance = next((c.worst for c in result.checks if c.task == "obstacles"), np.nan)
+    result.min_clearance = clearance if np.isfinite(clearance) else np.nan  # inf: a task without discs
     if result.status is Status.converged and unmet(result.checks):
         result.status = Status.constraint_unmet
         result.detail = f"{result.detail} {unmet(result.checks)}".strip()
