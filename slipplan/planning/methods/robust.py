@@ -111,7 +111,7 @@ def _accepted_step(run: Run, point: Point, k: int, damping: float, task):
                 run.history[-1].accepted = ok
         if ok:
             return None, trial, k, max(damping / options.damping_factor, MIN_DAMPING)
-        if with_task and point.rows is not None and share > MIN_SHARE:
+        if with_task and point.rows is not None and share > MIN_SHARE and any(v > 0 for v, _ in point.rows):
             share *= 0.25  # a stack's step shrinks before it is dropped: it may be all that is left to do
         elif with_task:
             with_task = False  # drop the secondary part of the trial step first
