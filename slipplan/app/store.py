@@ -24,6 +24,7 @@ import pyarrow.parquet as pq
 from slipplan.app.atomic import write_atomic
 from slipplan.app.integrity import PROVENANCE_KEY, content_digest, damage, digests
 from slipplan.model.dynamics import MODES as WHEEL_MODES
+from slipplan.planning.objectives import constraint_tasks
 from slipplan.planning.problem import PlanResult
 from slipplan.simulation.augmented import INTEGRAL_NAMES
 
@@ -198,6 +199,8 @@ def _asked(spec) -> dict:
         "fourier_order": p.basis.order,
         "decay0": float(o.decay[0]),
         "decay1": float(o.decay[1]),
+        "tol": o.tol,
+        "margin": next((t.margin for t in constraint_tasks(p.task) if t.name == "obstacles"), np.nan),
         "T": p.basis.horizon,
         "x0": [float(v) for v in p.x0],
         "y_target": [float(v) for v in p.target],
@@ -225,6 +228,8 @@ def _outcome(result: PlanResult) -> dict:
         "max_simulation_s": result.max_simulation_s,
         "warm_start": result.warm_start,
         "optimality": result.optimality,
+        "peak_torque": result.peak_torque,
+        "min_clearance": result.min_clearance,
         "wall_s": result.wall_s,
     }
 
