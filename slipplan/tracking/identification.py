@@ -227,7 +227,7 @@ class Identifier:
         Once the bank has named the same surface over a whole window it is settled: its decision is
         kept and only the refinement goes on."""
         if self.agreed >= self.window:
-            if self._refresh_curve(interval) is not None:
+            if self._refine(self.named, self.curve, self.remembered, interval) is not None:
                 self.intervals.append(interval)
                 name, gap = self.names[self.named], self.estimate.excitation
                 self.estimate = _curve_estimate(self.models[self.named], self.remembered.theta, name, gap)
@@ -249,7 +249,7 @@ class Identifier:
         self.agreed = self.agreed + 1 if i == self.named else 1
         if i != self.named and not self._start_curve(i):
             return self.estimate
-        if i == self.named and self._refresh_curve(interval) is None:
+        if i == self.named and self._refine(i, self.curve, self.remembered, interval) is None:
             return self.estimate
         self.estimate = _curve_estimate(self.models[i], self.remembered.theta, self.names[i], gap)
         return self.estimate
@@ -259,23 +259,17 @@ class Identifier:
         prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0]), 0.0])
         lo, hi = _curve_bounds(self.models[i])
         curve, remembered = WindowFit(self.window, prior, lo, hi), WindowFit(self.memory, prior, lo, hi)
-        packed = _curve_packed(self.models[i])
-        for interval in self.intervals:
-            at = curve.theta.copy()
-            term = self._linearised(packed, at, self.models[i], interval)
-            if term is None:
-                return False
-            curve.add(*term, at)
-            remembered.add(*term, at)
+        if not all(self._refine(i, curve, remembered, interval) is not None for interval in self.intervals):
+            return False
         self.named, self.curve, self.remembered = i, curve, remembered
         return True
 
-    def _refresh_curve(self, interval: Interval):
-        """One more interval for (b): linearised at the window's fit, added to both fits."""
-        packed = _curve_packed(self.models[self.named])
-        at = self.curve.theta.copy()
-        term = self._linearised(packed, at, self.models[self.named], interval)
+    def _refine(self, i: int, curve: WindowFit, remembered: WindowFit, interval: Interval):
+        """One more interval for (b) on surface i: linearised at ``curve``'s theta and added to both
+        fits; its (r, P), or None if a prediction fails (the interval is then dropped)."""
+        at = curve.theta.copy()
+        term = self._linearised(_curve_packed(self.models[i]), at, self.models[i], interval)
         if term is not None:
-            self.curve.add(*term, at)
-            self.remembered.add(*term, at)
+            curve.add(*term, at)
+            remembered.add(*term, at)
         return term
