@@ -2,7 +2,8 @@
 
 The friction bound (:mod:`slipplan.planning.reachability`) only rules targets out.  A cell is
 *plannable* if ``planner.method=robust`` (Levenberg-Marquardt, :mod:`slipplan.planning.methods.robust`),
-with the stored plan's planner options and no secondary task, on the true model
+with the stored plan's planner options and no secondary task but the plan's constraint tasks (its
+discs: :func:`slipplan.tracking.constraints.constraint_task`), on the true model
 (:func:`slipplan.tracking.truth.true_model`), from the plan's start to its target in its horizon and
 basis, started at the problem's lambda0, converges, and its verified trajectory's torques stay
 within the robot's ``torque_limit``.  Then a plan that gets there with the motors the robot has
@@ -30,6 +31,7 @@ import numpy as np
 
 from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions, PlanningProblem
+from slipplan.tracking.constraints import constraint_task
 from slipplan.tracking.truth import Mismatch, true_model
 
 METHOD = "robust"
@@ -43,10 +45,13 @@ FIELDS = ("plannable_status", "plannable_error", "plannable_peak_torque")
 
 def planning_run(problem: PlanningProblem, options: PlannerOptions, mismatch: Mismatch):
     """(problem, options) of the robust planner on the true model of ``mismatch``: the plan's start,
-    target, horizon, basis and lambda0, no secondary task (gamma1 0: the options of every task agree)."""
+    target, horizon, basis and lambda0, no secondary task (gamma1 0: the options of every task agree)
+    but the plan's constraint tasks, at their own rates."""
     truth = true_model(problem.model, mismatch)
-    run = PlanningProblem(truth, problem.x0, problem.target, problem.basis, problem.lambda0, task=None)
-    robust = dataclasses.replace(options, method=METHOD, stop_rule="first", decay=(options.decay[0], 0.0))
+    task = constraint_task(problem.task)  # a plan's discs bound where it may go
+    run = PlanningProblem(truth, problem.x0, problem.target, problem.basis, problem.lambda0, task=task)
+    gamma1 = 0.0 if task is None else None  # None: the constraint task's own rate
+    robust = dataclasses.replace(options, method=METHOD, stop_rule="first", decay=(options.decay[0], gamma1))
     return run, robust
 
 
@@ -63,8 +68,21 @@ def plannable_key(problem: PlanningProblem, options: PlannerOptions) -> str:
         "lambda0": [float(v) for v in problem.lambda0],
         "options": dataclasses.asdict(options),
         "n_dense": N_DENSE,
+        **constraint_numbers(problem.task),
     }
     return hashlib.sha256(json.dumps(numbers, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def constraint_numbers(task) -> dict:
+    """The numbers of a plan's constraint tasks (the discs, their margin; the torque limit); {} without."""
+    members = getattr(task, "tasks", [] if task is None else [task])
+    numbers = {}
+    for t in members:
+        if hasattr(t, "obstacles"):
+            numbers["obstacles"] = [[float(v) for v in d] for d in t.obstacles] + [[float(t.margin)]]
+        if hasattr(t, "limit"):
+            numbers["torque_limit_task"] = float(t.limit)
+    return numbers
 
 
 def plan_outcome(problem: PlanningProblem, options: PlannerOptions) -> dict:

@@ -27,6 +27,7 @@ from slipplan.analysis.plannable import Memo
 from slipplan.model.dynamics import output
 from slipplan.planning.problem import PlannerOptions
 from slipplan.planning.reachability import max_acceleration, out_of_reach
+from slipplan.tracking.constraints import clearance
 from slipplan.tracking.controllers import CONTROLLERS
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
@@ -61,8 +62,9 @@ def build_controllers(reference: SampledReference, settings: dict) -> dict:
 
 
 def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray, target=None) -> dict:
-    """Terminal and tracking errors, integrals, torques (peak, limit, saturation) and wall time of one
-    closed loop; ``target``: the task's y_d where the reference aims elsewhere (a later trial)."""
+    """Terminal and tracking errors, integrals, torques (peak, limit, saturation), wall time and the
+    smallest clearance of the plan's discs minus their margin (NaN: no disc) of one closed loop;
+    ``target``: the task's y_d where the reference aims elsewhere (a later trial)."""
     target = reference.problem.target if target is None else target
     y = output(loop.x[-1], plant_p)
     reached = loop.t.size - 1
@@ -83,6 +85,7 @@ def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray, target=
         "step_wall_p95_ms": float(np.percentile(wall_ms, 95)),
         "step_wall_max_ms": float(np.max(wall_ms)),
         "plant_lift": loop.plant_lift,
+        "min_clearance": clearance(loop.x[:, :2], reference.problem.task),
     }
 
 

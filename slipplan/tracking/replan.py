@@ -6,9 +6,10 @@ at t_j (j <= k) under the torques already applied and those committed until t_k+
 (:func:`predicted_state`).  The new plan is the project's own planner (``robust`` method) on the
 learned model from that state to the target, in a Fourier basis of the plan's order over
 [t_k+d, T] (:func:`remaining_problem`), warm-started from the current plan's remaining torques
-projected onto that basis (:func:`projected`: least squares on a dense grid).  If the current
-torques already meet the target on the learned model within the planner's tolerance, the re-plan
-keeps them (status ``kept``).
+projected onto that basis (:func:`projected`: least squares on a dense grid), with the plan's
+constraint tasks (:func:`slipplan.tracking.constraints.constraint_task`: its discs keep their
+margin).  If the current torques already meet the target on the learned model within the
+planner's tolerance, the re-plan keeps them (status ``kept``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions, PlanningProblem
 from slipplan.simulation.options import IntegratorOptions
 from slipplan.simulation.sampled import held_step
+from slipplan.tracking.constraints import keeps_clear
 from slipplan.tracking.reference import sample_plan
 
 PROJECTION_POINTS = 200  # the dense grid of the warm start's least squares
@@ -38,7 +40,7 @@ class Replan:
     sample: int  # k: where it was started
     effective: int  # k + d: where its torques start
     status: str  # the planner's status; ``kept`` (the current plan meets the target); ``rejected (...)``
-    # (no closer than the current plan, or over the torque limit); ``reference_failure``
+    # (no closer than the current plan, over the torque limit, inside a disc's margin); ``reference_failure``
     iterations: int
     predicted_error: float  # |y(T) - y_d| of the new plan's held torques on the learned model [m]
     current_error: float  # ... of the current plan's held torques from the same predicted state [m]
@@ -68,10 +70,11 @@ def projected(torque, basis: FourierBasis) -> np.ndarray:
 
 
 def remaining_problem(model: SlipModel, x_start: np.ndarray, target: np.ndarray, order: int,
-                      horizon: float, torque) -> PlanningProblem:  # fmt: skip
-    """Plan from ``x_start`` to ``target`` in ``horizon`` s, warm-started from ``torque`` (t -> (n, 2))."""
+                      horizon: float, torque, task=None) -> PlanningProblem:  # fmt: skip
+    """Plan from ``x_start`` to ``target`` in ``horizon`` s, warm-started from ``torque`` (t -> (n, 2)),
+    with the constraint task ``task`` (None: none)."""
     basis = FourierBasis(order=order, horizon=horizon)
-    return PlanningProblem(model, x_start, target, basis, projected(torque, basis))
+    return PlanningProblem(model, x_start, target, basis, projected(torque, basis), task=task)
 
 
 def held_error(model: SlipModel, x_start: np.ndarray, torques: np.ndarray, target: np.ndarray, ts: float,
@@ -94,7 +97,8 @@ def replan(problem: PlanningProblem, current_error: float, options: PlannerOptio
     ``current_error`` is the current plan's: its held torques from ``problem.x0`` on the learned
     model.  The new plan is the robust planner's on ``problem``, brought to the sample grid with
     ``hold`` (:func:`slipplan.tracking.reference.sample_plan`); it is accepted only if its held
-    torques end closer to the target than the current plan's and stay within ``torque_limit``."""
+    torques end closer to the target than the current plan's, stay within ``torque_limit`` and keep
+    the margin of ``problem.task``'s discs at every sample."""
     if current_error < options.tol:
         peak = peak_torque(problem.basis, problem.lambda0)
         return None, Replan(sample, effective, "kept", 0, current_error, current_error, peak, 0.0, False)
@@ -113,7 +117,8 @@ def replan(problem: PlanningProblem, current_error: float, options: PlannerOptio
     peak = peak_torque(problem.basis, result.lam) if reference is not None else np.nan
     if reference is not None and reference.u.size:
         peak = max(peak, float(np.max(np.abs(reference.u))))
-    accepted = bool(error < current_error and peak <= torque_limit)
+    clear = reference is not None and keeps_clear(reference.x[:, :2], problem.task)
+    accepted = bool(error < current_error and peak <= torque_limit and clear)
     status = status if accepted or status == "reference_failure" else f"rejected ({status})"
     record = Replan(sample, effective, status, result.iterations, error, current_error, peak, wall, accepted)
     return (reference if accepted else None), record

@@ -3,7 +3,8 @@
 Trial 1 drives the plan.  After trial j the model is identified over the whole of it: the
 identification of :mod:`slipplan.tracking.identification` with a window of every measured
 interval.  Trial j+1 drives a plan re-made from the start on that model: the robust planner from
-x0 to the target in the plan's basis, warm-started from trial j's plan, brought to the sample grid
+x0 to the target in the plan's basis with the plan's constraint tasks (its discs:
+:mod:`slipplan.tracking.constraints`), warm-started from trial j's plan, brought to the sample grid
 with the same hold.  A controller that learns within a trial (``learning``) starts trial j+1 with
 the identified model as its nominal one.
 If the re-plan does not converge within the torque limit, it is tried again from the task's own
@@ -25,6 +26,7 @@ import numpy as np
 from slipplan.model.dynamics import output
 from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions
+from slipplan.tracking.constraints import constraint_task
 from slipplan.tracking.identification import Identifier, Interval, learned_model
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.plant import as_plant
@@ -60,7 +62,8 @@ def next_reference(reference: SampledReference, loop, tol: float, named=None, ai
     if model is None:
         return reference
     target = reference.problem.target if aim is None else aim
-    problem = dataclasses.replace(reference.problem, model=model, task=None, target=target)
+    task = constraint_task(reference.problem.task)  # the discs the plan keeps, not its energy or slip
+    problem = dataclasses.replace(reference.problem, model=model, task=task, target=target)
     for lambda0 in (reference.lam, *([] if start is None else [start])):
         new = _planned(dataclasses.replace(problem, lambda0=lambda0), reference, tol)
         if new is not None:

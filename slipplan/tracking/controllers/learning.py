@@ -16,11 +16,13 @@ At each sample t_k, with the state measured at t_j (j <= k):
    model, which the identification keeps refining (its torque plus the hold's offset,
    :func:`hold_offset`, so that where it keeps the plan it applies the reference's own torques);
    a step of nmpc stands only if the learned model
-   predicts that the new coefficients end closer to the target than the old ones (else it is
-   undone: ``undone`` counts them), so that measurement noise cannot walk it away.
+   predicts that the new coefficients end closer to the target than the old ones and keep the
+   margin of the plan's discs at every remaining sample (else it is undone: ``undone`` counts
+   them), so that measurement noise cannot walk it away, nor into an obstacle.
 3. **Re-plan.** Once a surface is named, if the learned model predicts from the measured state that
-   the current plan ends farther than ``replan_threshold`` from the target, a re-plan starts
-   (:mod:`slipplan.tracking.replan`): it plans from the state predicted at t_k+d, d =
+   the current plan ends farther than ``replan_threshold`` from the target, or enters a disc's
+   margin, a re-plan starts (:mod:`slipplan.tracking.replan`, with the plan's constraint tasks:
+   :mod:`slipplan.tracking.constraints`): it plans from the state predicted at t_k+d, d =
    ``replan_delay``, and until t_k+d the current plan's torques are applied unchanged.  From t_k+d
    the new plan, if it ends closer than the current one on the learned model and within the torque
    limit, is tracked by a new nmpc on the learned model when it meets the target there; a new plan
@@ -50,8 +52,10 @@ from slipplan.model.dynamics import output
 from slipplan.planning.problem import PlannerOptions
 from slipplan.simulation.sampled import held_step, predict
 from slipplan.tracking import replan as replanning
+from slipplan.tracking.constraints import clear_enough, clearance, constraint_task
 from slipplan.tracking.controllers import nmpc
 from slipplan.tracking.identification import Identifier, Interval, learned_model
+from slipplan.tracking.reference import hold_offset
 from slipplan.validation import Interval as Bound
 from slipplan.validation import check_fields
 
@@ -94,16 +98,6 @@ def _nmpc_settings(settings: Settings) -> nmpc.Settings:
     return nmpc.Settings(**{f.name: getattr(settings, f.name) for f in dataclasses.fields(nmpc.Settings)})
 
 
-def hold_offset(reference) -> np.ndarray:
-    """(N, 2): the reference's held torques minus the interval means of its plan's u(t): what the
-    hold adds so that the sampled motion meets the target.  nmpc's torque (the mean of its
-    coefficients' u(t)) plus it is the reference's own torque where nmpc keeps the plan."""
-    basis = reference.problem.basis
-    coefficients = reference.lam.reshape(basis.n_inputs, basis.n_per_input)
-    means = basis.mean_rows(reference.t[:-1], reference.t[1:]) @ coefficients.T
-    return reference.u - means
-
-
 @dataclass
 class _Pending:
     """A re-plan started at ``sample``: the torques committed until ``effective``, and what follows."""
@@ -120,6 +114,7 @@ class Controller:
         self.reference, self.settings = reference, settings
         self.nominal = reference.problem.model
         self.limit = self.nominal.robot.torque_limit
+        self.constraint = constraint_task(reference.problem.task)  # what re-plans and nmpc steps keep
         self.ts, n = reference.sample_period, reference.n_samples
         self.identifier = Identifier(
             self.nominal, self.ts, reference.options, settings.window, settings.excitation, settings.memory
@@ -139,7 +134,7 @@ class Controller:
         self.estimates: list = []  # the estimate at each sample
         self.last_start = -(10**9)
         self.undone = 0  # nmpc steps the guard undid
-        self._errors: dict = {}  # (controller, sample, coefficients, model, state) -> predicted miss
+        self._errors: dict = {}  # (controller, sample, coefficients, model, state) -> (miss, clearance)
 
     @property
     def failures(self) -> int:
@@ -204,36 +199,39 @@ class Controller:
         u = inner.control(local_k, local_j, x_measured)
         if inner.held is not None:  # nmpc's held tail: its own torques
             return u
-        if not np.array_equal(inner.lam, before):  # the guard: the step stands only if it ends closer
-            after, moved = inner.lam, self._remaining_error(j, x_measured)
+        if not np.array_equal(inner.lam, before):  # the guard: the step stands if it ends closer, clear
+            after, (moved, clear) = inner.lam, self._prediction(j, x_measured)
             inner.lam = before
-            if moved <= self._remaining_error(j, x_measured):
+            error, clear_before = self._prediction(j, x_measured)
+            if moved <= error and clear_enough(clear, clear_before):
                 inner.lam = after
             else:
                 self.undone += 1
                 u = before.reshape(inner.basis.n_inputs, inner.basis.n_per_input) @ inner._hold[local_k]
         return u + self.hold_offset[local_k]
 
-    def _remaining_error(self, k: int, x: np.ndarray) -> float:
-        """|y(T) - y_d| of the current plan's coefficients from state ``x`` at sample k, learned model
-        (once per sample and coefficients: the guard and the re-plan check ask for the same one)."""
+    def _prediction(self, k: int, x: np.ndarray) -> tuple[float, float]:
+        """(|y(T) - y_d|, the discs' clearance) of the current plan's coefficients from state ``x`` at
+        sample k on the learned model (once per sample and coefficients: the guard and the re-plan
+        check ask for the same one)."""
         key = (id(self.inner), k, self.inner.lam.tobytes(), self.inner.p.tobytes(), x.tobytes())
         if key not in self._errors:
             if len(self._errors) > 8:  # a few per sample: the older samples' are never asked again
                 self._errors.clear()
-            self._errors[key] = self._predicted_error(k, x)
+            self._errors[key] = self._predicted(k, x)
         return self._errors[key]
 
-    def _predicted_error(self, k: int, x: np.ndarray) -> float:
+    def _predicted(self, k: int, x: np.ndarray) -> tuple[float, float]:
         inner = self.inner
         times = inner.reference.t[k - self.offset :]
         if times.size < 2:
-            return 0.0
+            return 0.0, clearance(x[None, :2], self.constraint)
         pred = predict(inner.model, inner.basis, inner.lam, x, times, sensitivity=False,
                        options=inner.options, p=inner.p)  # fmt: skip
         if not pred.success:
-            return np.inf
-        return float(np.linalg.norm(output(pred.x[-1], inner.p) - self.reference.problem.target))
+            return np.inf, np.nan
+        miss = float(np.linalg.norm(output(pred.x[-1], inner.p) - self.reference.problem.target))
+        return miss, clearance(pred.x[:, :2], self.constraint)
 
     def _should_replan(self, k: int, j: int, x_measured: np.ndarray) -> bool:
         s, n = self.settings, self.reference.n_samples
@@ -245,7 +243,8 @@ class Controller:
             return False
         if self.open_torques is not None and self.replans:
             return True  # driving the closest plan open loop: from a later state a plan may reach
-        return self._remaining_error(j, x_measured) > s.replan_threshold
+        miss, clear = self._prediction(j, x_measured)
+        return miss > s.replan_threshold or clear < 0.0
 
     def _current_torques(self, k: int) -> np.ndarray:
         """The held torques the current plan gives samples k .. N - 1 without further feedback."""
@@ -275,7 +274,8 @@ class Controller:
             return inner.basis.controls(t + shift, inner.lam)
 
         problem = replanning.remaining_problem(model, x_start, ref.problem.target, inner.basis.order,
-                                               ref.t[-1] - ref.t[effective], current_torque)  # fmt: skip
+                                               ref.t[-1] - ref.t[effective], current_torque,
+                                               self.constraint)  # fmt: skip
         rest = current[s.replan_delay :]
         error = replanning.held_error(model, x_start, rest, ref.problem.target, self.ts, inner.options)
         options = PlannerOptions(method="robust", max_iter=s.replan_max_iter, simulation=inner.options)

@@ -14,6 +14,12 @@ with the damped pseudo-inverse J^T (J J^T + mu I)^-1, mu = ``damping`` trace(J J
 step ``d1 + tracking_weight d2`` no longer than ``trust_radius`` max(|lambda|, 1).  The torque held
 over [t_k, t_k+1) is the interval's mean of Ps(t) lambda (the prediction's impulse).
 
+A plan with discs (the obstacle task, :mod:`slipplan.planning.obstacles`) keeps them: where the
+predicted samples come within the margin (plus the task's aim offset), the step adds the obstacle
+task's, in the null space of the terminal task, d3 = -N1 1J^T 1K / (1J N1 1J^T), with the task's
+value and row on the predicted samples (:func:`slipplan.tracking.constraints.obstacle_row`): to
+first order it clears the deficit without moving y(T).
+
 Over the last ``tail_samples`` samples the prediction is exact for held torques: the decision
 variables become the remaining held torques themselves (started from lambda's), the nominal
 trajectory is the chain of held steps from the measured state with its A_j, B_j, and the step is
@@ -38,6 +44,7 @@ import numpy as np
 from slipplan.model.dynamics import output_matrix
 from slipplan.model.params import with_friction_and_mass
 from slipplan.simulation.sampled import held_step, predict
+from slipplan.tracking.constraints import obstacle_row, obstacle_task
 from slipplan.tracking.reference import SampledReference, endpoint_jacobian
 from slipplan.validation import LIMITS, Interval, check_fields, require
 
@@ -127,6 +134,7 @@ class Controller:
         self._hold = self.basis.mean_rows(reference.t[:-1], reference.t[1:])  # (N, 2p + 1)
         self.held: np.ndarray | None = None  # (remaining, 2): the tail's held torques, once in the tail
         self.nominal = problem.model
+        self.obstacles = obstacle_task(problem.task)  # the plan's discs (None: none)
         # the controller's own simulations: the plan's tolerances and integrator, a step budget, no
         # fallback (a simulation that fails is skipped: the coefficients are kept, ``failures`` counts it)
         self.options = dataclasses.replace(reference.options, max_steps=settings.max_steps, fallback=None)
@@ -191,7 +199,18 @@ class Controller:
             e2 = (y[1:-1] - self.y_ref[j + 1 : -1]).ravel()
             j2 = cj[1:-1].reshape(-1, self.basis.n_params)
             step = task_priority_step(e1, j1, e2, j2, self.settings)
+            if self.obstacles is not None:
+                step = step + self._clearing_step(pred, j1)
             self.lam = self.lam + self._trusted(step, self.lam)
+
+    def _clearing_step(self, pred, j1: np.ndarray) -> np.ndarray:
+        """The obstacle task's step in the null space of the terminal task (module docstring)."""
+        ts = self.reference.sample_period
+        value, row = obstacle_row(pred.x[:, :2], pred.J[:, :2, :], self.obstacles, ts)
+        null = np.eye(j1.shape[1]) - damped_pinv(j1, self.settings.damping) @ j1
+        projected = null @ row
+        kept = float(row @ projected)
+        return -value * projected / kept if value > 0 and kept > 0 else np.zeros_like(row)
 
     def _trusted(self, step: np.ndarray, current: np.ndarray) -> np.ndarray:
         """``step`` shortened to at most trust_radius max(|current|, 1)."""

@@ -1,0 +1,67 @@
+"""A plan's constraint tasks in closed loop: the discs its re-plans, nmpc steps and trials keep clear of.
+
+A plan made with the obstacle task (``objective=obstacles``, or a stack holding it: Eq. 23) keeps
+its discs in closed loop too.  :func:`constraint_task` is the part of the plan's task a re-plan
+carries (its constraint tasks, obstacles and torque limit, without energy or slip: a re-plan is
+about reaching the target); :func:`clearance` is the smallest d_k(t) - margin over a path's
+samples, the tracking table's ``min_clearance`` (>= 0: the margin kept; NaN: the plan has no disc);
+:func:`obstacle_row` is the obstacle task's value and row on a predicted path, what an nmpc step
+(:mod:`slipplan.tracking.controllers.nmpc`) takes in the null space of its terminal task.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from slipplan.planning.obstacles import AIM_OFFSET, ObstacleTask, clearances
+from slipplan.planning.stack import TaskStack
+
+
+def constraint_task(task):
+    """The constraint tasks of ``task`` (a task, a stack or None), in their priority order: None, the
+    one task, or a :class:`TaskStack` of them with their own decay rates."""
+    members = getattr(task, "tasks", [] if task is None else [task])
+    decays = getattr(task, "decays", [getattr(t, "decay", 1.0) for t in members])
+    kept = [(t, g) for t, g in zip(members, decays, strict=True) if hasattr(t, "check")]
+    if not kept:
+        return None
+    if len(kept) == 1 and not hasattr(task, "tasks"):
+        return kept[0][0]
+    return TaskStack([t for t, _ in kept], [g for _, g in kept])
+
+
+def obstacle_task(task) -> ObstacleTask | None:
+    """The obstacle task of ``task`` (a task, a stack or None), if it has one with at least one disc."""
+    members = getattr(task, "tasks", [] if task is None else [task])
+    found = next((t for t in members if isinstance(t, ObstacleTask)), None)
+    return found if found is not None and len(found.obstacles) else None
+
+
+def clearance(xy: np.ndarray, task) -> float:
+    """min over the points ``xy`` (n, 2) and the discs of d_k - margin [m] (NaN: ``task`` has no disc)."""
+    obstacles = obstacle_task(task)
+    if obstacles is None or not len(xy):
+        return float("nan")
+    return float(np.min(clearances(np.asarray(xy)[:, :2], obstacles.obstacles)) - obstacles.margin)
+
+
+def clear_enough(value: float, before: float = np.inf) -> bool:
+    """A clearance ``value`` (:func:`clearance`) keeps the margin, or is no smaller than ``before``
+    (a path already inside the margin may not go deeper); True for NaN (no disc)."""
+    return bool(np.isnan(value) or value >= min(0.0, before))
+
+
+def keeps_clear(xy: np.ndarray, task) -> bool:
+    """The points ``xy`` keep the margin of ``task``'s discs (True without discs)."""
+    return clear_enough(clearance(xy, task))
+
+
+def obstacle_row(xy: np.ndarray, j_xy: np.ndarray, task: ObstacleTask, dt: float) -> tuple[float, np.ndarray]:
+    """(1K, 1J) of the obstacle task on the predicted samples ``xy`` (n, 2) with their sensitivities
+    ``j_xy`` = d(x, y)/dlambda (n, 2, s), samples ``dt`` apart: the sum form of
+    :class:`slipplan.planning.obstacles.ObstacleTask` (1K = dt sum 1/2 (m' - d_k)_+^2, its exact row)."""
+    offset = xy[:, None, :] - task.obstacles[None, :, :2]
+    dist = np.maximum(np.linalg.norm(offset, axis=2), 1e-12)
+    deficit = np.maximum(task.margin + AIM_OFFSET - (dist - task.obstacles[None, :, 2]), 0.0)
+    grad_xy = -(deficit[:, :, None] * offset / dist[:, :, None]).sum(axis=1)  # (n, 2)
+    return float(dt * (0.5 * deficit**2).sum()), dt * np.einsum("ni,nis->s", grad_xy, j_xy)
