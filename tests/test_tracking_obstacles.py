@@ -1,0 +1,120 @@
+"""Closed loop on a plan with discs (obstacle_park): re-plans, nmpc steps and trials keep the margin."""
+
+import functools
+
+import numpy as np
+import pytest
+
+from slipplan.analysis.plannable import Memo, plannable_key, planning_run
+from slipplan.model.dynamics import output
+from slipplan.planning import plan
+from slipplan.planning.objectives import EnergyTask
+from slipplan.planning.obstacles import ObstacleTask
+from slipplan.planning.stack import TaskStack
+from slipplan.planning.torque import TorqueLimitTask
+from slipplan.tracking.constraints import clearance, constraint_task, obstacle_row
+from slipplan.tracking.controllers import CONTROLLERS, learning
+from slipplan.tracking.loop import closed_loop
+from slipplan.tracking.options import TrackingOptions
+from slipplan.tracking.reference import sample_plan
+from slipplan.tracking.truth import Mismatch, true_model
+from tests.conftest import paper_spec
+
+TS = 0.05
+DISC, MARGIN = (2.5, -0.6, 0.3), 0.05  # conf/experiment/obstacle_park.yaml
+ANOTHER_SURFACE = "cobblestones_dry"  # where the robust planner finds a plan around the disc
+
+
+@functools.cache
+def park():
+    """obstacle_park's stored spec and its plan, sampled as the closed loop drives it."""
+    spec = paper_spec("obstacle_park")
+    lam = plan(spec.problem, spec.options, n_output=0).lam
+    return spec, sample_plan(spec.problem, lam, TS, tol=spec.options.tol, options=spec.options.simulation)
+
+
+def margin_kept(loop) -> float:
+    """min over the closed loop's samples of |(x, y) - c| - r - margin, computed here."""
+    return float(np.min(np.hypot(loop.x[:, 0] - DISC[0], loop.x[:, 1] - DISC[1])) - DISC[2] - MARGIN)
+
+
+def end_miss(loop, reference, truth) -> float:
+    y = output(loop.x[-1], truth.pack())
+    return float(np.hypot(*(y[:2] - reference.problem.target[:2])))
+
+
+MISMATCHES = [Mismatch(mass_factor=0.9), Mismatch(mass_factor=1.1), Mismatch(surface=ANOTHER_SURFACE)]
+
+
+@pytest.mark.parametrize("mismatch", MISMATCHES, ids=["mass x0.9", "mass x1.1", ANOTHER_SURFACE])
+def test_on_obstacle_park_the_learning_controller_keeps_the_margin_at_every_sample_and_ends_within_2_cm(
+    mismatch,
+):
+    _, reference = park()
+    truth = true_model(reference.problem.model, mismatch)
+    loop = closed_loop(reference, learning.Controller(reference), truth, TrackingOptions())
+    assert margin_kept(loop) >= 0.0
+    assert clearance(loop.x[:, :2], reference.problem.task) == pytest.approx(margin_kept(loop), abs=1e-12)
+    assert end_miss(loop, reference, truth) < 0.02
+
+
+def test_the_other_surface_of_the_obstacle_park_closed_loop_test_is_plannable_around_the_disc():
+    spec, _ = park()
+    assert Memo().columns(spec.problem, spec.options, Mismatch(surface=ANOTHER_SURFACE))["plannable"]
+
+
+@pytest.mark.parametrize("mismatch", MISMATCHES[::2], ids=["mass x0.9", ANOTHER_SURFACE])
+def test_on_obstacle_park_the_plan_driven_open_loop_enters_the_discs_margin(mismatch):
+    """What the closed loop is for: without feedback the mismatched robot cuts into the margin."""
+    _, reference = park()
+    truth = true_model(reference.problem.model, mismatch)
+    loop = closed_loop(reference, CONTROLLERS["open_loop"].Controller(reference), truth, TrackingOptions())
+    assert margin_kept(loop) < 0.0
+
+
+def test_adaptive_nmpcs_steps_keep_the_obstacle_park_margin_on_another_surface():
+    """Its terminal steps alone carried the path 0.21 m into the margin there."""
+    _, reference = park()
+    truth = true_model(reference.problem.model, Mismatch(surface=ANOTHER_SURFACE))
+    module = CONTROLLERS["adaptive_nmpc"]
+    loop = closed_loop(reference, module.Controller(reference, module.Settings()), truth, TrackingOptions())
+    assert margin_kept(loop) >= 0.0
+
+
+def test_the_obstacle_row_on_predicted_samples_matches_central_finite_differences():
+    rng = np.random.default_rng(3)
+    task = ObstacleTask([list(DISC), [1.0, 0.4, 0.2]], MARGIN)
+    a, b = rng.normal(scale=0.2, size=(40, 2, 6)), np.linspace([2.0, -0.3], [3.0, -0.2], 40)
+    lam = rng.normal(scale=0.3, size=6)
+
+    def value(lam):
+        return obstacle_row(np.einsum("nis,s->ni", a, lam) + b, a, task, TS)[0]
+
+    v, row = obstacle_row(np.einsum("nis,s->ni", a, lam) + b, a, task, TS)
+    assert v > 0
+    h = 1e-6
+    fd = np.array([(value(lam + h * e) - value(lam - h * e)) / (2 * h) for e in np.eye(6)])
+    np.testing.assert_allclose(row, fd, rtol=1e-5, atol=1e-10)
+
+
+def test_a_replan_carries_the_plans_constraint_tasks_and_not_its_energy_or_slip():
+    discs, limit = ObstacleTask([list(DISC)], MARGIN), TorqueLimitTask(2.0)
+    assert constraint_task(None) is None
+    assert constraint_task(EnergyTask()) is None
+    assert constraint_task(discs) is discs
+    kept = constraint_task(TaskStack([discs, EnergyTask(), limit], [1.0, 0.01, 0.5]))
+    assert [t.name for t in kept.tasks] == ["obstacles", "torque_limit"] and kept.decays == [1.0, 0.5]
+
+
+def test_the_min_clearance_of_a_path_without_discs_is_nan():
+    assert np.isnan(clearance(np.zeros((3, 2)), None))
+    assert np.isnan(clearance(np.zeros((3, 2)), ObstacleTask([], MARGIN)))
+
+
+def test_plannability_of_a_plan_with_discs_is_planned_with_them():
+    spec, _ = park()
+    run, options = planning_run(spec.problem, spec.options, Mismatch())
+    assert isinstance(run.task, ObstacleTask) and options.for_task(run.task).decay[1] == run.task.decay
+    plain = planning_run(spec.problem.__class__(*[getattr(spec.problem, f) for f in ("model", "x0", "target",
+                         "basis", "lambda0")]), spec.options, Mismatch())  # fmt: skip
+    assert plain[0].task is None and plannable_key(*plain) != plannable_key(run, options)
