@@ -14,4 +14,7 @@ objective:
   margin: 0.05
 planner:
   decay: [0.5, null]
+  # robust's steps at most 0.3 |lambda| (the default 1.0): from lambda0 a full step carries the path
+  # into a wide detour that slips (energy 5.5 against 1.1) and takes three times the iterations
+  trust_radius: 0.3
   stop_rule: first

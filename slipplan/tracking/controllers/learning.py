@@ -14,11 +14,10 @@ At each sample t_k, with the state measured at t_j (j <= k):
    target on the learned model is tracked by :mod:`~slipplan.tracking.controllers.nmpc` (its
    settings are this controller's ``iterations`` ... ``max_steps``) predicting with the learned
    model, which the identification keeps refining (its torque plus the hold's offset,
-   :func:`hold_offset`, so that where it keeps the plan it applies the reference's own torques);
-   a step of nmpc stands only if the learned model
-   predicts that the new coefficients end closer to the target than the old ones and keep the
-   margin of the plan's discs at every remaining sample (else it is undone: ``undone`` counts
-   them), so that measurement noise cannot walk it away, nor into an obstacle.
+   :func:`~slipplan.tracking.reference.hold_offset`: where it keeps the plan, the plan's torques);
+   a step of nmpc stands only if the learned model predicts that the new coefficients end closer to
+   the target than the old ones and keep the margin of the plan's discs at every remaining sample
+   (else it is undone: ``undone`` counts them), so that noise cannot walk it away, nor into a disc.
 3. **Re-plan.** Once a surface is named, if the learned model predicts from the measured state that
    the current plan ends farther than ``replan_threshold`` from the target, or enters a disc's
    margin, a re-plan starts (:mod:`slipplan.tracking.replan`, with the plan's constraint tasks:
@@ -120,7 +119,7 @@ class Controller:
             self.nominal, self.ts, reference.options, settings.window, settings.excitation, settings.memory
         )
         self.inner, self.offset = nmpc.Controller(reference, _nmpc_settings(settings)), 0
-        self.hold_offset = hold_offset(reference)
+        self.hold_offset = self.inner.torque_offset = hold_offset(reference)
         self.open_torques: np.ndarray | None = reference.u  # until identified: the plan, open loop
         self.open_start = self.retired_failures = 0
         self.measured: dict[int, np.ndarray] = {}  # sample -> the filtered state
@@ -175,14 +174,15 @@ class Controller:
         if self.pending is not None and k == self.pending.effective:
             self._take_effect(self.pending)
         if self.pending is not None:
-            u = self.pending.torques[k - self.pending.sample]
+            u = wanted = self.pending.torques[k - self.pending.sample]
         else:
-            u = np.clip(self._track(k, j, x_measured), -self.limit, self.limit)
+            wanted = self._track(k, j, x_measured)
+            u = np.clip(wanted, -self.limit, self.limit)  # what the loop applies (and counts as clipped)
             if self._should_replan(k, j, x_measured):
                 self._start_replan(k, j, x_measured, u)
         self.inner.applied[k - self.offset] = u  # what was applied, within the robot's limit
         self.applied[k] = u
-        return u
+        return wanted
 
     def _identify(self, interval: Interval) -> None:
         estimate = self.identifier.update(interval)
@@ -295,6 +295,6 @@ class Controller:
         if pending.inner is not None:
             self.retired_failures += self.inner.failures
             self.inner, self.offset, self.open_torques = pending.inner, pending.effective, None
-            self.hold_offset = hold_offset(pending.inner.reference)
+            self.hold_offset = self.inner.torque_offset = hold_offset(pending.inner.reference)
         elif pending.open_torques is not None:
             self.open_torques, self.open_start = pending.open_torques, pending.effective

@@ -20,6 +20,10 @@ task's, in the null space of the terminal task, d3 = -N1 1J^T 1K / (1J N1 1J^T),
 value and row on the predicted samples (:func:`slipplan.tracking.constraints.obstacle_row`): to
 first order it clears the deficit without moving y(T).
 
+Its steps keep the nominal robot's torque limit (``robot.torque_limit``): a step whose held torques
+over the remaining samples would pass it is the same least-squares step with the limit as linear
+inequalities, and over the held tail a bounded least squares (:mod:`slipplan.tracking.limits`).
+
 Over the last ``tail_samples`` samples the prediction is exact for held torques: the decision
 variables become the remaining held torques themselves (started from lambda's), the nominal
 trajectory is the chain of held steps from the measured state with its A_j, B_j, and the step is
@@ -45,6 +49,7 @@ from slipplan.model.dynamics import output_matrix
 from slipplan.model.params import with_friction_and_mass
 from slipplan.simulation.sampled import held_step, predict
 from slipplan.tracking.constraints import obstacle_row, obstacle_task
+from slipplan.tracking.limits import held_rows, limited_step, limited_tail_step
 from slipplan.tracking.reference import SampledReference, endpoint_jacobian
 from slipplan.validation import LIMITS, Interval, check_fields, require
 
@@ -135,6 +140,8 @@ class Controller:
         self.held: np.ndarray | None = None  # (remaining, 2): the tail's held torques, once in the tail
         self.nominal = problem.model
         self.obstacles = obstacle_task(problem.task)  # the plan's discs (None: none)
+        self.limit = problem.model.robot.torque_limit  # what its steps keep |u_i| within
+        self.torque_offset = np.zeros((reference.n_samples, 2))  # added to its held torques by its caller
         # the controller's own simulations: the plan's tolerances and integrator, a step budget, no
         # fallback (a simulation that fails is skipped: the coefficients are kept, ``failures`` counts it)
         self.options = dataclasses.replace(reference.options, max_steps=settings.max_steps, fallback=None)
@@ -201,7 +208,23 @@ class Controller:
             step = task_priority_step(e1, j1, e2, j2, self.settings)
             if self.obstacles is not None:
                 step = step + self._clearing_step(pred, j1)
-            self.lam = self.lam + self._trusted(step, self.lam)
+            step = self._trusted(step, self.lam)
+            if self._past_limit(j, self.lam + step):
+                step = self._trusted(self._limited(j, j1, e1), self.lam)
+            self.lam = self.lam + step
+
+    def _past_limit(self, j: int, lam: np.ndarray) -> bool:
+        """The held torques of ``lam`` (plus the offset) pass the limit at a sample from j on."""
+        coefficients = lam.reshape(self.basis.n_inputs, self.basis.n_per_input)
+        u = self._hold[j:] @ coefficients.T + self.torque_offset[j:]
+        return bool(np.max(np.abs(u)) > self.limit) if u.size else False
+
+    def _limited(self, j: int, j1: np.ndarray, e1: np.ndarray) -> np.ndarray:
+        """The damped terminal step with the held torques from sample j on within the limit."""
+        g = j1 @ j1.T
+        mu = self.settings.damping * np.trace(g) / g.shape[0]
+        rows = held_rows(self._hold[j:])
+        return limited_step(j1, e1, mu, self.lam, rows, self.torque_offset[j:].T.ravel(), self.limit)
 
     def _clearing_step(self, pred, j1: np.ndarray) -> np.ndarray:
         """The obstacle task's step in the null space of the terminal task (module docstring)."""
@@ -236,8 +259,12 @@ class Controller:
                 b.append(step.B)
             g = endpoint_jacobian(np.array(a), np.array(b), self.c)[:, 2 * (k - j) :]
             e1 = self.c @ x - problem.target
-            step = damped_pinv(g, self.settings.damping) @ e1
-            self.held = self.held - self._trusted(step, self.held.ravel()).reshape(-1, 2)
+            step = self._trusted(damped_pinv(g, self.settings.damping) @ e1, self.held.ravel())
+            if np.max(np.abs(self.held.ravel() - step)) > self.limit:
+                gg = g @ g.T
+                mu = self.settings.damping * np.trace(gg) / gg.shape[0]
+                step = self._trusted(limited_tail_step(g, e1, mu, self.held, self.limit), self.held.ravel())
+            self.held = self.held - step.reshape(-1, 2)
 
     def control(self, k: int, j: int, x_measured: np.ndarray) -> np.ndarray:
         n = self.reference.n_samples
