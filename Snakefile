@@ -9,7 +9,7 @@ import sys
 
 from slipplan.app import dag
 from slipplan.app.config import ConfigError
-from slipplan.app.resume import record_owner
+from slipplan.app.resume import dry_run_asked, record_owner, resume_workflow
 from slipplan.app.store import CHUNK_FILES, TRACKING_FILES  # what a stored chunk of a sweep, and of the matrix, holds
 from slipplan.app.track_matrix import MUJOCO_CASES, MUJOCO_MATRIX
 from slipplan.app.workflow import CONF_DIR
@@ -352,7 +352,7 @@ rule tracking_figures:
 
 # --- resuming: last, once every rule is declared: a stale lock removed, a damaged file deleted ---------
 if workflow.is_main_process:
-    for message in dag.resume(PLAN, workflow.rules, dry_run=workflow.dryrun):
+    for message in resume_workflow(PLAN, workflow.rules, dry_run=workflow.dryrun or dry_run_asked(sys.argv)):
         print(message, file=sys.stderr)
 
 

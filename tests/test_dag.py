@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from slipplan.app import dag
+from slipplan.app import dag, resume
 from slipplan.app.config import ConfigError
 from slipplan.app.store import RUN_FILES
 from slipplan.app.workflow import override_value, sweep_experiments
@@ -76,7 +76,7 @@ def test_table3_reads_the_summary_of_every_stop_rule_and_optimum_run(paper):
 
 
 def test_the_paper_draws_all_eight_figures_and_both_tables_the_ci_sweep_fig10_and_both_tables(paper, ci):
-    assert [f.name for f in paper.figures] == [*FIGURE_RUNS, "table3", "robustness"]
+    assert [f.name for f in paper.figures] == [*FIGURE_RUNS, "obstacles", "table3", "robustness"]
     assert [f.name for f in ci.figures] == ["fig10", "table3", "robustness"]
 
 
@@ -151,7 +151,7 @@ def test_rule_all_has_the_study_figure_only_once_the_study_exists(paper):
 
 
 def test_the_aggregates_reported_when_done_are_the_ones_resume_checks(paper):
-    checked = dag.checked_files(paper, Path("/nonexistent"))
+    checked = resume.checked_files(paper, Path("/nonexistent"))
     assert set(paper.aggregates) <= set(checked)
     message = dag.done_message(paper, exists=lambda p: True)
     assert message.split("; ")[0].removeprefix("slipplan: done. ").split(", ") == paper.aggregates
@@ -160,7 +160,7 @@ def test_the_aggregates_reported_when_done_are_the_ones_resume_checks(paper):
 
 def test_resume_checks_the_summary_of_every_run_of_every_job(paper):
     summaries = {p for job in paper.run_jobs for p in job.outputs if p.endswith("summary.parquet")}
-    checked = dag.checked_files(paper, Path("/nonexistent"))
+    checked = resume.checked_files(paper, Path("/nonexistent"))
     assert summaries == {p for p in checked if p.startswith("results/runs/")}
 
 
@@ -168,7 +168,7 @@ def test_resume_checks_every_stored_chunk(paper, tmp_path):
     for chunk in ("study/chunks/0/summary.parquet", "tracking/chunks/1/tracking.parquet"):
         (tmp_path / "results" / chunk).parent.mkdir(parents=True)
         (tmp_path / "results" / chunk).write_bytes(b"")
-    checked = dag.checked_files(paper, tmp_path)
+    checked = resume.checked_files(paper, tmp_path)
     assert {"results/study/chunks/0/summary.parquet", "results/tracking/chunks/1/tracking.parquet"} <= set(
         checked
     )
@@ -179,9 +179,9 @@ def test_resume_deletes_a_damaged_run_summary_and_a_dry_run_only_reports_it(pape
     summary = Path(paper.alternatives[0])
     summary.parent.mkdir(parents=True)
     summary.write_bytes(b"not parquet")
-    (said,) = dag.resume(paper, rules=[], dry_run=True)
+    (said,) = resume.resume_workflow(paper, rules=[], dry_run=True)
     assert f"{summary} is damaged" in said and "without --dry-run" in said and summary.exists()
-    (said,) = dag.resume(paper, rules=[], dry_run=False)
+    (said,) = resume.resume_workflow(paper, rules=[], dry_run=False)
     assert "it will be recomputed" in said and not summary.exists()
 
 
@@ -245,3 +245,19 @@ def test_the_tracking_matrix_is_in_the_chunks_asked_for_and_at_most_one_per_cell
     ci = dag.plan_workflow({"sweep": "ci", "tracking_set": small, "tracking_chunks": 1000}, FIGURE_RUNS)
     assert ci.tracking_chunks == 2 * 2 * 2  # 2 plans x (nominal, snow) x (no noise, seed 1)
     assert shlex.split(ci.tracking_set)[:2] == ["--set", "matrix.surfaces=[snow]"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "asked"),
+    [
+        (["snakemake", "-n", "--cores", "2"], True),
+        (["snakemake", "--cores", "2", "-np"], True),
+        (["snakemake", "--dry-run"], True),
+        (["snakemake", "--dryrun", "tracking"], True),
+        (["snakemake", "--cores", "2", "-q", "tracking"], False),
+        (["snakemake", "-j2", "--config", "sweep=ci"], False),
+    ],
+)
+def test_a_dry_run_is_told_from_the_command_line_so_that_resume_deletes_nothing(argv, asked):
+    """Snakemake's workflow.dryrun is False while the Snakefile is parsed, also under -n."""
+    assert resume.dry_run_asked(argv) is asked

@@ -168,9 +168,9 @@ def test_the_optimum_around_the_disc_costs_more_energy_than_the_optimum_without_
     assert direct < around < 1.2 * direct  # docs/planner.md: 0.7955 and 0.8873
 
 
-@pytest.mark.parametrize("method", ["ecsa", "optimal"])
+@pytest.mark.parametrize("method", ["ecsa", "optimal", "robust planner.trust_radius=0.3"])
 def test_a_0_6_n_m_torque_limit_on_fig3s_problem_in_order_3_keeps_the_peak_and_meets_the_target(method):
-    spec = paper_spec("fig3", *TORQUE, "basis=fourier3", f"planner.method={method}")
+    spec = paper_spec("fig3", *TORQUE, "basis=fourier3", *f"planner.method={method}".split())
     res = plan(spec.problem, spec.options)
     t = np.concatenate([res.trajectory.step_x[:, 0], res.trajectory.t])
     assert res.converged and res.final_error < spec.options.tol

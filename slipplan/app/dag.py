@@ -19,6 +19,7 @@ SHOWN = ("trajectory.parquet", "summary.parquet")  # what a figure reads of a st
 #: jobs for Table 3's other stop rule and for its optimum: each job is a new process that pays the
 #: imports and the loading of the compiled kernels once, so a few runs share one
 STOP_RULE_JOBS, OPTIMUM_JOBS = 2, 1
+OBSTACLE_SWEEP = "obstacle_figure"  # conf/sweep/obstacle_figure.yaml: drawn beside the paper's Fig. 3
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,7 @@ class Plan:
     paper: list[dict]  # [{index, run_id, overrides, cost, config}] of the paper sweep
     stop_rule_runs: list[dict]  # Table 3's other stop rule
     optimum: list[dict]  # Table 3's optimum in the same basis
+    obstacle: list[dict]  # obstacle_park by each method, for the obstacle figure (with Fig. 3's run)
     run_jobs: list[RunJob]
     run_figures: list[Figure]  # the paper's figures of `rule all`, drawn in one job from the runs
     table_figures: list[Figure]  # Table 3's and the robustness figure, drawn in one job from the tables
@@ -135,13 +137,15 @@ def extra_runs(sweep: str, paper: list[dict]) -> list[dict]:
     ]
 
 
-def run_jobs(sweep: str, paper: list[dict], stop_rule_runs, optimum, paper_jobs: int) -> list[RunJob]:
-    """The paper runs in ``paper_jobs`` cost-balanced jobs, Table 3's other stop rule in STOP_RULE_JOBS and
-    its optimum in OPTIMUM_JOBS (``slipplan-batch`` runs one sweep per process)."""
+def run_jobs(sweep: str, paper: list[dict], stop_rule_runs, optimum, obstacle, paper_jobs: int):
+    """The paper runs in ``paper_jobs`` cost-balanced jobs, Table 3's other stop rule in STOP_RULE_JOBS,
+    its optimum in OPTIMUM_JOBS and the obstacle figure's runs in one (``slipplan-batch`` runs one
+    sweep per process)."""
     groups = (
         [("paper", sweep, job) for job in balanced_chunks(paper, paper_jobs)]
         + [("stop_rules", "stop_rules", job) for job in balanced_chunks(stop_rule_runs, STOP_RULE_JOBS)]
         + [("optimum", "optimum", job) for job in balanced_chunks(optimum, OPTIMUM_JOBS)]
+        + [("obstacle", OBSTACLE_SWEEP, job) for job in balanced_chunks(obstacle, 1) if job]
     )
     return [RunJob(f"{label}_runs_{n}", name, tuple(job)) for n, (label, name, job) in enumerate(groups)]
 
@@ -157,6 +161,7 @@ def plan_workflow(config: dict, figure_runs: dict) -> Plan:
     tracking = track_spec(list(c.tracking_set))  # before the sweep's index, which may need composing
     paper = sweep_index(c.sweep)
     stop_rule_runs, optimum = extra_runs("stop_rules", paper), extra_runs("optimum", paper)
+    obstacle = sweep_index(OBSTACLE_SWEEP) if "fig3" in experiments(paper) else []
     surfaces = {override_value(r["overrides"], "experiment"): r["config"]["surface"]["name"] for r in paper}
     default = (
         c.tracking_case if all(k.split("/")[0] in surfaces for k in c.tracking_case.split(",")) else None
@@ -168,8 +173,10 @@ def plan_workflow(config: dict, figure_runs: dict) -> Plan:
         paper=paper,
         stop_rule_runs=stop_rule_runs,
         optimum=optimum,
-        run_jobs=run_jobs(c.sweep, paper, stop_rule_runs, optimum, c.paper_jobs),
-        run_figures=paper_figures(experiments(paper), experiments(optimum), figure_runs),
+        obstacle=obstacle,
+        run_jobs=run_jobs(c.sweep, paper, stop_rule_runs, optimum, obstacle, c.paper_jobs),
+        run_figures=paper_figures(experiments(paper), experiments(optimum), figure_runs)
+        + obstacle_figure(experiments(paper), obstacle),
         table_figures=[
             table_figure("table3", "results/table3.parquet", "report/table3_figure.rst", "Table 3"),
             table_figure("robustness", "results/robustness.parquet", "report/robustness.rst", "Robustness"),
@@ -202,6 +209,15 @@ def paper_figures(run_of: dict, optimum_of: dict, figure_runs: dict) -> list[Fig
         figures.append(Figure(name, name, tuple(options), run_files(runs), "report/paper_figure.rst",
                               "Figures", label))  # fmt: skip
     return figures
+
+
+def obstacle_figure(run_of: dict, obstacle: list[dict]) -> list[Figure]:
+    """Fig. 3's plan and obstacle_park's by each method, with the disc ([] without those runs)."""
+    if not obstacle:
+        return []
+    runs = [run_of["fig3"], *(r["run_id"] for r in obstacle)]
+    options = ("--runs", *(f"{RUNS}/{r}" for r in runs))
+    return [Figure("obstacles", "obstacles", options, run_files(runs), "report/obstacles.rst", "Obstacles")]
 
 
 def table_figure(name: str, table: str, caption: str, category: str) -> Figure:
@@ -267,34 +283,3 @@ def done_message(plan: Plan, exists=Path.exists) -> str | None:
         "slipplan: done. " + ", ".join(made) + "; figures: paper_figures/; every run: results/runs/."
         "\n  An HTML report with the figures and their captions: snakemake --report report.html"
     )
-
-
-def checked_files(plan: Plan, root: Path = Path(".")) -> list[str]:
-    """The files checked before the DAG is planned: each vouches for the files made with it."""
-    runs = [f"{RUNS}/{r['run_id']}/summary.parquet" for r in plan.paper + plan.stop_rule_runs + plan.optimum]
-    results = root / "results"
-    chunks = sorted(results.glob("*/chunks/*/summary.parquet")) + sorted(
-        results.glob("tracking/chunks/*/tracking.parquet")
-    )
-    return runs + plan.aggregates + [str(p.relative_to(root)) for p in chunks]
-
-
-def resume(plan: Plan, rules, dry_run: bool) -> list[str]:
-    """Make a re-run of the same command resume: a stale lock removed; every checked file that is
-    damaged deleted, and so every output of a rule one of whose inputs is missing (nothing deleted
-    in a dry run). ``rules`` are Snakemake's; paths are relative to the working directory. Returns
-    the messages, one a line."""
-    from slipplan.app.integrity import remove_damaged
-    from slipplan.app.resume import clear_stale_locks, outputs_of_missing_inputs
-
-    said = [f"slipplan: removed the lock of a workflow that no longer runs: {lock}"
-            for lock in clear_stale_locks(Path.cwd())]  # fmt: skip
-    redo = "a run without --dry-run recomputes it" if dry_run else "it will be recomputed"
-    for path, why in remove_damaged(checked_files(plan), dry_run=dry_run):
-        said.append(f"slipplan: {path} is damaged ({why}); {redo}")
-    edges = [(list(map(str, r.output)), list(map(str, r.input))) for r in rules if not r.has_wildcards()]
-    for path in outputs_of_missing_inputs(
-        edges, lambda p: any(r.is_producer(p) for r in rules), dry_run=dry_run
-    ):
-        said.append(f"slipplan: {path} depends on a file that is missing; {redo}")
-    return said

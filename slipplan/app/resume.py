@@ -6,7 +6,8 @@
   that a reused pid is not mistaken for it); a lock is stale when that process is gone on this host
   and no other snakemake runs in this directory.
 * Every stored file the workflow depends on is verified (:mod:`slipplan.app.integrity`); a damaged one
-  is deleted, so that the workflow recomputes it.
+  is deleted, so that the workflow recomputes it (:func:`resume_workflow`, on the jobs of
+  :func:`slipplan.app.dag.plan_workflow`).
 
 Files interrupted mid-job are handled by Snakemake itself: ``profiles/default/config.yaml`` sets
 ``rerun-incomplete``, so their jobs run again.
@@ -99,3 +100,40 @@ def outputs_of_missing_inputs(edges, produced, dry_run: bool = False) -> list[Pa
         for path in removed:
             path.unlink()
     return removed
+
+
+def dry_run_asked(argv: list[str]) -> bool:
+    """``-n``/``--dry-run``/``--dryrun`` (alone or in a cluster of short flags such as ``-np``) in the
+    command line: Snakemake's own ``workflow.dryrun`` is still False while the Snakefile is parsed."""
+    short = (a[1:] for a in argv[1:] if a.startswith("-") and not a.startswith("--") and a[1:].isalpha())
+    return any(a in ("--dry-run", "--dryrun") for a in argv[1:]) or any("n" in flags for flags in short)
+
+
+def checked_files(plan, root: Path = Path(".")) -> list[str]:
+    """The files checked before the DAG is planned: each vouches for the files made with it."""
+    runs = [p for job in plan.run_jobs for p in job.outputs if p.endswith("summary.parquet")]
+    results = root / "results"
+    chunks = sorted(results.glob("*/chunks/*/summary.parquet")) + sorted(
+        results.glob("tracking/chunks/*/tracking.parquet")
+    )
+    return runs + plan.aggregates + [str(p.relative_to(root)) for p in chunks]
+
+
+def resume_workflow(plan, rules, dry_run: bool) -> list[str]:
+    """Make a re-run of the same command resume: a stale lock removed; every checked file that is
+    damaged deleted, and so every output of a rule one of whose inputs is missing (nothing deleted
+    in a dry run). ``rules`` are Snakemake's; paths are relative to the working directory. Returns
+    the messages, one a line."""
+    from slipplan.app.integrity import remove_damaged
+
+    said = [f"slipplan: removed the lock of a workflow that no longer runs: {lock}"
+            for lock in clear_stale_locks(Path.cwd())]  # fmt: skip
+    redo = "a run without --dry-run recomputes it" if dry_run else "it will be recomputed"
+    for path, why in remove_damaged(checked_files(plan), dry_run=dry_run):
+        said.append(f"slipplan: {path} is damaged ({why}); {redo}")
+    edges = [(list(map(str, r.output)), list(map(str, r.input))) for r in rules if not r.has_wildcards()]
+    for path in outputs_of_missing_inputs(
+        edges, lambda p: any(r.is_producer(p) for r in rules), dry_run=dry_run
+    ):
+        said.append(f"slipplan: {path} depends on a file that is missing; {redo}")
+    return said
