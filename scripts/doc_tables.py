@@ -14,7 +14,7 @@ import pandas as pd
 
 from slipplan.analysis.paper import TABLE3
 from slipplan.simulation.augmented import INTEGRAL_NAMES
-from slipplan.tracking.controllers import in_order, label
+from slipplan.tracking.controllers import CONTROLLERS, in_order, label
 
 
 def cell(ours: float, paper: float | None) -> str:
@@ -136,6 +136,28 @@ def mujoco_table(t: pd.DataFrame) -> str:
     return "\n".join(lines) + f"\nstatus: {t['status'].value_counts().to_dict()}"
 
 
+AT_LIMIT = 0.999  # a sample with a wheel at this share of the limit or more is "at the limit"
+
+
+def saturation_table(t: pd.DataFrame, trajectories: pd.DataFrame) -> str:
+    """Per controller (first trials): the mean share of clipped samples and of samples at the limit,
+    over all cells and over the plannable ones (docs/tracking.md, "Discs and the torque limit")."""
+    u = trajectories[["u1", "u2"]].abs().max(axis=1)
+    limit = t.set_index("run_id")["torque_limit"]
+    at = (u >= AT_LIMIT * trajectories["run_id"].map(limit)).groupby(trajectories["run_id"]).mean()
+    first = t[t["trial"] == 1].assign(at_limit=lambda d: d["run_id"].map(at))
+    kinds = ("clipped", "at the limit")
+    head = [f"{what}, {cells} cells" for what in kinds for cells in ("all", "plannable")]
+    lines = ["| controller | " + " | ".join(head) + " |", "|" + " --- |" * (len(head) + 1)]
+    names = [c for c in CONTROLLERS if c in set(first["controller"])]
+    groups = [(f"`{c}`", first[first["controller"] == c]) for c in names] + [("all six", first)]
+    for name, g in groups:
+        plannable = g[g["plannable"]]
+        shares = [g["saturated_share"], plannable["saturated_share"], g["at_limit"], plannable["at_limit"]]
+        lines.append(f"| {name} | " + " | ".join(f"{100 * v.mean():.2g} %" for v in shares) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     results = Path("results")
     print(paper_runs(pd.read_parquet(results / "summary.parquet")))
@@ -154,6 +176,8 @@ def main() -> None:
     tracking = results / "tracking.parquet"
     if tracking.exists():
         print(tracking_headline(pd.read_parquet(tracking)))
+        torques = pd.read_parquet(results / "tracking/trajectories.parquet", columns=["run_id", "u1", "u2"])
+        print(saturation_table(pd.read_parquet(tracking), torques))
     mujoco = results / "tracking_mujoco.parquet"
     if mujoco.exists():
         print(mujoco_table(pd.read_parquet(mujoco)))

@@ -14,7 +14,12 @@ import yaml
 from slipplan.figures.paper import load_run
 from slipplan.figures.style import caption, new_figure, save
 
-COLORS = {"ecsa": "tab:blue", "robust": "tab:orange", "optimal": "tab:green"}
+#: Each method's line: ecsa's is wide and light, so that a path robust's (narrow) follows stays visible.
+STYLES = {
+    "ecsa": {"color": "tab:blue", "linewidth": 4.0, "alpha": 0.45},
+    "robust": {"color": "tab:orange", "linewidth": 1.5},
+    "optimal": {"color": "tab:green", "linewidth": 1.5},
+}
 
 
 def obstacles_figure(run_dirs: list[str], out_stem) -> list[str]:
@@ -29,7 +34,7 @@ def obstacles_figure(run_dirs: list[str], out_stem) -> list[str]:
     for tr, s, _ in runs:
         around = np.isfinite(s["margin"])
         label = f"{s['method']} around the disc" if around else f"{s['experiment']}: no obstacle task"
-        style = {"color": COLORS.get(s["method"], "k")} if around else {"color": "k", "linestyle": "--"}
+        style = STYLES.get(s["method"], {"color": "k"}) if around else {"color": "k", "linestyle": "--"}
         energy = f", E = {s['energy_int']:.3g}"
         ax[0].plot(tr["x"], tr["y"], label=label + energy, **style)
         d = np.min(
