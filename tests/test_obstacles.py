@@ -186,6 +186,7 @@ def test_fig3s_own_order_2_basis_cannot_keep_0_6_n_m_and_the_status_says_by_how_
         r"torque_limit: \|u\| (\S+) N m > objective.torque_limit = 0.6 N m \(by (\S+) N m\)", res.message
     )
     assert broken and float(broken[1]) > 0.6
+    assert "it may be out of this basis's reach: raise basis.order" in res.message
 
 
 def test_a_torque_limit_too_low_to_reach_the_target_is_infeasible_in_one_line():

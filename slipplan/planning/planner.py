@@ -57,7 +57,7 @@ def plan(
         status, secondary, detail = Status.infeasible, None, unreachable
     else:
         status, secondary, detail = method.iterate(run, task)
-        detail = f"{detail} {method.ADVICE.get(status, '')}".strip()
+        detail = f"{detail} {method.ADVICE.get(status, '')} {_constraint_hint(run, status)}".strip()
     lam, err, y, k_best = run.met or run.closest or (problem.lambda0, np.nan, np.full(3, np.nan), 0)
     if status is not Status.converged and np.isfinite(err):
         detail = f"{detail} Stored: iteration {k_best}, the smallest |0e| = {err:.3g} reached.".strip()
@@ -73,6 +73,17 @@ def plan(
         result.status.name, result.iterations, result.final_error, result.wall_s, result.detail,
     )  # fmt: skip
     return result
+
+
+def _constraint_hint(run: Run, status: Status) -> str:
+    """For a run with constraint tasks that used its budget: that they may be out of the basis's reach
+    ('' otherwise)."""
+    if status is not Status.max_iterations or not constraint_tasks(run.problem.task):
+        return ""
+    return (
+        "If a constraint task is still broken, it may be out of this basis's reach: raise basis.order, "
+        "or relax objective.torque_limit or objective.margin."
+    )
 
 
 #: The returned plan is re-simulated with rtol and atol this many times the run's.
