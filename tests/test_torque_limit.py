@@ -61,11 +61,18 @@ def test_the_limit_in_force_is_the_robots_or_the_tracking_keys_whichever_is_smal
     assert torque_limit(weak_ref, TrackingOptions(torque_limit=0.2)) == 0.1
 
 
-def test_adaptive_nmpc_on_ice_never_applies_more_than_the_torque_limit():
-    ref = reference("table3_1b")  # on ice its unclipped wish reached ~5e6 N m
+def test_adaptive_nmpc_on_ice_plans_within_the_torque_limit_and_is_never_clipped():
+    ref = reference("table3_1b")  # on ice its unbounded steps asked for ~5e6 N m
     plant = true_model(ref.problem.model, Mismatch(surface="ice"))
     module = CONTROLLERS["adaptive_nmpc"]
     loop = closed_loop(ref, module.Controller(ref, module.Settings()), plant, TrackingOptions())
+    assert loop.torque_limit == 3.0 and np.max(np.abs(loop.u)) <= 3.0 and not loop.saturated.any()
+
+
+def test_a_torque_past_the_limit_is_clipped_and_each_clipped_sample_counted():
+    ref = reference("table3_1b")  # tvlqr's corrections on ice pass 3 N m
+    plant = true_model(ref.problem.model, Mismatch(surface="ice"))
+    loop = closed_loop(ref, CONTROLLERS["tvlqr"].Controller(ref), plant, TrackingOptions())
     assert loop.torque_limit == 3.0 and np.max(np.abs(loop.u)) <= 3.0
     assert loop.saturated.any() and np.array_equal(loop.saturated, np.any(np.abs(loop.u) == 3.0, axis=1))
     row = loop_metrics(ref, loop, plant.pack())
