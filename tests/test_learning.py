@@ -61,8 +61,9 @@ def test_on_the_nominal_model_a_replan_from_a_state_on_the_reference_changes_not
         ref.problem.model, ref.x[k], ref.problem.target, ref.problem.basis.order, ref.t[-1] - ref.t[k],
         lambda t: ref.problem.basis.controls(t + ref.t[k], ref.lam),
     )  # fmt: skip
-    error = replanning.held_error(ref.problem.model, ref.x[k], ref.u[k:], ref.problem.target, TS, ref.options)
-    new, record = replanning.replan(problem, error, PlannerOptions(simulation=ref.options),
+    error, clear = replanning.held_outcome(ref.problem.model, ref.x[k], ref.u[k:], ref.problem.target, TS,
+                                           ref.options)  # fmt: skip
+    new, record = replanning.replan(problem, (error, clear), PlannerOptions(simulation=ref.options),
                                     3.0, k, k + 2, TS, ref.hold)  # fmt: skip
     assert error < 1e-4
     assert new is None and record.status == "kept" and not record.accepted

@@ -66,7 +66,8 @@ def test_adaptive_nmpc_on_ice_plans_within_the_torque_limit_and_is_never_clipped
     plant = true_model(ref.problem.model, Mismatch(surface="ice"))
     module = CONTROLLERS["adaptive_nmpc"]
     loop = closed_loop(ref, module.Controller(ref, module.Settings()), plant, TrackingOptions())
-    assert loop.torque_limit == 3.0 and np.max(np.abs(loop.u)) <= 3.0 and not loop.saturated.any()
+    assert loop.torque_limit == 3.0 and 0.999 * 3.0 <= np.max(np.abs(loop.u)) <= 3.0
+    assert not loop.saturated.any()
 
 
 def test_a_torque_past_the_limit_is_clipped_and_each_clipped_sample_counted():

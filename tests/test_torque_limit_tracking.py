@@ -28,6 +28,8 @@ def problem(seed: int):
 def test_the_limited_nmpc_step_keeps_every_held_torque_within_the_limit_and_is_the_qps_minimum(seed):
     j1, e1, mu, lam, rows = problem(seed)
     offset = np.zeros(rows.shape[0])
+    free = -j1.T @ np.linalg.solve(j1 @ j1.T + mu * np.eye(3), e1)
+    assert np.max(np.abs(rows @ (lam + free))) > LIMIT / 4  # the bounds are active
     d = limited_step(j1, e1, mu, lam, rows, offset, LIMIT / 4)
     assert np.max(np.abs(rows @ (lam + d))) <= LIMIT / 4 * (1 + 1e-9)
 
@@ -52,6 +54,8 @@ def test_where_no_bound_is_active_the_limited_step_is_the_damped_least_squares_s
 def test_the_limited_tail_step_bounds_each_held_torque_and_is_the_bounded_least_squares_minimum():
     rng = np.random.default_rng(2)
     g, e1, held = rng.normal(size=(3, 8)), 5 * rng.normal(size=3), rng.normal(scale=0.5, size=(4, 2))
+    free = np.linalg.solve(g.T @ g + 1e-4 * np.eye(8), g.T @ e1)
+    assert np.max(np.abs(held.ravel() - free)) > 1.0  # the bounds are active
     s = limited_tail_step(g, e1, 1e-4, held, 1.0)
     assert np.max(np.abs(held.ravel() - s)) <= 1.0
 
@@ -74,4 +78,4 @@ def test_nmpc_never_asks_for_more_than_the_torque_limit_where_its_terminal_steps
     module = CONTROLLERS[name]
     loop = closed_loop(reference, module.Controller(reference, module.Settings()), truth, TrackingOptions())
     assert not loop.saturated.any()
-    assert np.max(np.abs(loop.u)) <= LIMIT
+    assert 0.999 * LIMIT <= np.max(np.abs(loop.u)) <= LIMIT  # the bounded step ran: it plans to the limit

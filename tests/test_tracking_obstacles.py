@@ -12,7 +12,7 @@ from slipplan.planning.objectives import EnergyTask
 from slipplan.planning.obstacles import ObstacleTask
 from slipplan.planning.stack import TaskStack
 from slipplan.planning.torque import TorqueLimitTask
-from slipplan.tracking.constraints import clearance, constraint_task, obstacle_row
+from slipplan.tracking.constraints import clearance, clearing_step, constraint_task, obstacle_row
 from slipplan.tracking.controllers import CONTROLLERS, learning
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
@@ -118,3 +118,15 @@ def test_plannability_of_a_plan_with_discs_is_planned_with_them():
     plain = planning_run(spec.problem.__class__(*[getattr(spec.problem, f) for f in ("model", "x0", "target",
                          "basis", "lambda0")]), spec.options, Mismatch())  # fmt: skip
     assert plain[0].task is None and plannable_key(*plain) != plannable_key(run, options)
+
+
+def test_the_clearing_step_clears_the_obstacle_penalty_to_first_order_without_moving_the_end_point():
+    rng = np.random.default_rng(5)
+    j1, row, step = rng.normal(size=(3, 10)), rng.normal(size=10), 0.01 * rng.normal(size=10)
+    null = np.eye(10) - np.linalg.pinv(j1) @ j1
+    value = 0.3
+    d = clearing_step(value, row, null, step)
+    assert row @ d == pytest.approx(-(value + row @ step), rel=1e-10)
+    np.testing.assert_allclose(j1 @ d, 0.0, atol=1e-12)
+    assert not clearing_step(0.0, row, null, step).any()  # nothing to clear
+    assert not clearing_step(value, j1[0], null, step).any()  # 1J in the span of J1: no room

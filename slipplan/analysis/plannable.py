@@ -29,6 +29,7 @@ import json
 
 import numpy as np
 
+from slipplan.planning.objectives import constraint_tasks
 from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions, PlanningProblem
 from slipplan.tracking.constraints import constraint_task
@@ -75,9 +76,8 @@ def plannable_key(problem: PlanningProblem, options: PlannerOptions) -> str:
 
 def constraint_numbers(task) -> dict:
     """The numbers of a plan's constraint tasks (the discs, their margin; the torque limit); {} without."""
-    members = getattr(task, "tasks", [] if task is None else [task])
     numbers = {}
-    for t in members:
+    for t in constraint_tasks(task):
         if hasattr(t, "obstacles"):
             numbers["obstacles"] = [[float(v) for v in d] for d in t.obstacles] + [[float(t.margin)]]
         if hasattr(t, "limit"):

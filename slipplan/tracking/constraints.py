@@ -13,27 +13,24 @@ from __future__ import annotations
 
 import numpy as np
 
+from slipplan.planning.objectives import constraint_tasks
 from slipplan.planning.obstacles import AIM_OFFSET, ObstacleTask, clearances
-from slipplan.planning.stack import TaskStack
+from slipplan.planning.stack import DEPENDENT, TaskStack
 
 
 def constraint_task(task):
     """The constraint tasks of ``task`` (a task, a stack or None), in their priority order: None, the
     one task, or a :class:`TaskStack` of them with their own decay rates."""
-    members = getattr(task, "tasks", [] if task is None else [task])
-    decays = getattr(task, "decays", [getattr(t, "decay", 1.0) for t in members])
-    kept = [(t, g) for t, g in zip(members, decays, strict=True) if hasattr(t, "check")]
-    if not kept:
-        return None
-    if len(kept) == 1 and not hasattr(task, "tasks"):
-        return kept[0][0]
-    return TaskStack([t for t, _ in kept], [g for _, g in kept])
+    kept = constraint_tasks(task)
+    if not kept or kept == [task]:
+        return kept[0] if kept else None
+    rates = dict(zip(map(id, task.tasks), task.decays, strict=True))
+    return TaskStack(kept, [rates[id(t)] for t in kept])
 
 
 def obstacle_task(task) -> ObstacleTask | None:
     """The obstacle task of ``task`` (a task, a stack or None), if it has one with at least one disc."""
-    members = getattr(task, "tasks", [] if task is None else [task])
-    found = next((t for t in members if isinstance(t, ObstacleTask)), None)
+    found = next((t for t in constraint_tasks(task) if isinstance(t, ObstacleTask)), None)
     return found if found is not None and len(found.obstacles) else None
 
 
@@ -43,6 +40,11 @@ def clearance(xy: np.ndarray, task) -> float:
     if obstacles is None or not len(xy):
         return float("nan")
     return float(np.min(clearances(np.asarray(xy)[:, :2], obstacles.obstacles)) - obstacles.margin)
+
+
+def unknown_clearance(task) -> float:
+    """The clearance of a path that could not be predicted: -inf (not clear) with discs, else NaN."""
+    return -np.inf if obstacle_task(task) is not None else float("nan")
 
 
 def clear_enough(value: float, before: float = np.inf) -> bool:
@@ -65,3 +67,15 @@ def obstacle_row(xy: np.ndarray, j_xy: np.ndarray, task: ObstacleTask, dt: float
     deficit = np.maximum(task.margin + AIM_OFFSET - (dist - task.obstacles[None, :, 2]), 0.0)
     grad_xy = -(deficit[:, :, None] * offset / dist[:, :, None]).sum(axis=1)  # (n, 2)
     return float(dt * (0.5 * deficit**2).sum()), dt * np.einsum("ni,nis->s", grad_xy, j_xy)
+
+
+def clearing_step(value: float, row: np.ndarray, null: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """d = -null 1J^T (1K + 1J step) / (1J null 1J^T): the obstacle task's step (``value`` 1K, ``row``
+    1J) in the null space ``null`` of the task above, that to first order clears what ``step`` leaves
+    of 1K; zero where nothing is left or the null space keeps almost none of 1J (``DEPENDENT``)."""
+    left = value + float(row @ step)
+    projected = null @ row
+    kept = float(row @ projected)
+    if not (value > 0 and left > 0 and kept > DEPENDENT * float(row @ row)):
+        return np.zeros_like(row)
+    return -left * projected / kept

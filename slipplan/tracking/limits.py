@@ -7,8 +7,9 @@ Where the held torques it leads to, u_i,k = H_k (lambda + d)_i + o_i,k over the 
 step is that least-squares problem with the linear inequalities |u_i,k| <= L (1 - AIM_SHARE)
 instead (:func:`limited_step`, a convex QP solved by SLSQP).  Over the held tail the decision
 variables are the held torques themselves, bounded directly (:func:`limited_tail_step`, bounded
-least squares).  Either way the controller asks for torques the motors have, and the loop's clip
-(:func:`slipplan.tracking.loop.closed_loop`) is a last resort.
+least squares).  A lower task's step added to it (the discs' clearing step) is halved until the
+torques keep the limit (:func:`within_limit`).  Either way the controller asks for torques the
+motors have, and the loop's clip (:func:`slipplan.tracking.loop.closed_loop`) is a last resort.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from scipy.optimize import lsq_linear, minimize
 
 AIM_SHARE = 1e-6  # the bound sits this share inside the limit, so that no rounding reaches the clip
 QP_MAX_ITER = 100
+HALVINGS = 10  # a lower task's step is halved at most this often to keep the limit (else dropped)
 
 
 def held_rows(hold: np.ndarray) -> np.ndarray:
@@ -25,6 +27,24 @@ def held_rows(hold: np.ndarray) -> np.ndarray:
     interval-mean rows ``hold`` (m, n) of one input."""
     zero = np.zeros_like(hold)
     return np.block([[hold, zero], [zero, hold]])
+
+
+def past_limit(hold: np.ndarray, offset: np.ndarray, lam: np.ndarray, limit: float) -> bool:
+    """The held torques hold_k lambda_i + offset_k (``hold`` (m, n), ``offset`` (m, 2)) pass ``limit``."""
+    u = hold @ np.asarray(lam).reshape(2, -1).T + offset
+    return bool(np.max(np.abs(u)) > limit) if u.size else False
+
+
+def within_limit(hold, offset, lam, extra: np.ndarray, limit: float) -> np.ndarray:
+    """``extra`` halved until lam + extra keeps ``limit`` (:func:`past_limit`) wherever lam does
+    (none of it after HALVINGS halvings); unchanged where lam itself is past the limit."""
+    if past_limit(hold, offset, lam, limit):
+        return extra
+    for _ in range(HALVINGS):
+        if not past_limit(hold, offset, lam + extra, limit):
+            return extra
+        extra = 0.5 * extra
+    return np.zeros_like(extra)
 
 
 def limited_step(j1, e1, mu: float, lam, rows, offset, limit: float) -> np.ndarray:
@@ -43,7 +63,7 @@ def limited_step(j1, e1, mu: float, lam, rows, offset, limit: float) -> np.ndarr
         u = base + rows @ d
         return np.concatenate([bound - u, bound + u])
 
-    result = minimize(
+    solved = minimize(
         lambda d: 0.5 * d @ h @ d + g @ d,
         np.zeros(n),
         jac=lambda d: h @ d + g,
@@ -51,7 +71,7 @@ def limited_step(j1, e1, mu: float, lam, rows, offset, limit: float) -> np.ndarr
         method="SLSQP",
         options={"maxiter": QP_MAX_ITER, "ftol": 1e-15},
     )
-    return result.x
+    return solved.x if np.all(np.isfinite(solved.x)) else np.zeros(n)  # no step rather than a NaN one
 
 
 def limited_tail_step(g, e1, mu: float, held: np.ndarray, limit: float) -> np.ndarray:

@@ -27,7 +27,7 @@ from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions, PlanningProblem
 from slipplan.simulation.options import IntegratorOptions
 from slipplan.simulation.sampled import held_step
-from slipplan.tracking.constraints import keeps_clear
+from slipplan.tracking.constraints import clear_enough, clearance
 from slipplan.tracking.reference import sample_plan
 
 PROJECTION_POINTS = 200  # the dense grid of the warm start's least squares
@@ -49,16 +49,24 @@ class Replan:
     accepted: bool
 
 
+def predicted_states(model: SlipModel, x_measured: np.ndarray, torques: np.ndarray, ts: float,
+                     options: IntegratorOptions, p: np.ndarray) -> np.ndarray | None:  # fmt: skip
+    """The states (len(torques) + 1, 10) of holding each row of ``torques`` for ``ts`` from
+    ``x_measured``, that one first (None: a failure)."""
+    states = [x_measured]
+    for u in torques:
+        step = held_step(model, u, states[-1], ts, options=options, p=p)
+        if not step.success:
+            return None
+        states.append(step.x)
+    return np.array(states)
+
+
 def predicted_state(model: SlipModel, x_measured: np.ndarray, torques: np.ndarray, ts: float,
                     options: IntegratorOptions, p: np.ndarray) -> np.ndarray | None:  # fmt: skip
     """The state after holding each row of ``torques`` for ``ts`` from ``x_measured`` (None: a failure)."""
-    x = x_measured
-    for u in torques:
-        step = held_step(model, u, x, ts, options=options, p=p)
-        if not step.success:
-            return None
-        x = step.x
-    return x
+    states = predicted_states(model, x_measured, torques, ts, options, p)
+    return None if states is None else states[-1]
 
 
 def projected(torque, basis: FourierBasis) -> np.ndarray:
@@ -77,12 +85,15 @@ def remaining_problem(model: SlipModel, x_start: np.ndarray, target: np.ndarray,
     return PlanningProblem(model, x_start, target, basis, projected(torque, basis), task=task)
 
 
-def held_error(model: SlipModel, x_start: np.ndarray, torques: np.ndarray, target: np.ndarray, ts: float,
-               options: IntegratorOptions) -> float:  # fmt: skip
-    """|y(T) - y_d| of holding ``torques`` from ``x_start`` on ``model`` (inf if a step fails)."""
+def held_outcome(model: SlipModel, x_start: np.ndarray, torques: np.ndarray, target: np.ndarray, ts: float,
+                 options: IntegratorOptions, task=None) -> tuple[float, float]:  # fmt: skip
+    """(|y(T) - y_d|, the clearance of ``task``'s discs: :func:`~slipplan.tracking.constraints.clearance`)
+    of holding ``torques`` from ``x_start`` on ``model`` ((inf, -inf) if a step fails)."""
     p = model.pack()
-    x = predicted_state(model, x_start, torques, ts, options, p)
-    return np.inf if x is None else float(np.linalg.norm(output(x, p) - target))
+    states = predicted_states(model, x_start, torques, ts, options, p)
+    if states is None:
+        return np.inf, -np.inf
+    return float(np.linalg.norm(output(states[-1], p) - target)), clearance(states[:, :2], task)
 
 
 def peak_torque(basis: FourierBasis, lam: np.ndarray) -> float:
@@ -90,16 +101,19 @@ def peak_torque(basis: FourierBasis, lam: np.ndarray) -> float:
     return float(np.max(np.abs(basis.controls(t, lam))))
 
 
-def replan(problem: PlanningProblem, current_error: float, options: PlannerOptions, torque_limit: float,
-           sample: int, effective: int, ts: float, hold: str):  # fmt: skip
+def replan(problem: PlanningProblem, current: tuple[float, float], options: PlannerOptions,
+           torque_limit: float, sample: int, effective: int, ts: float, hold: str):  # fmt: skip
     """(the new plan's sampled reference or None, its :class:`Replan` record).
 
-    ``current_error`` is the current plan's: its held torques from ``problem.x0`` on the learned
-    model.  The new plan is the robust planner's on ``problem``, brought to the sample grid with
-    ``hold`` (:func:`slipplan.tracking.reference.sample_plan`); it is accepted only if its held
-    torques end closer to the target than the current plan's, stay within ``torque_limit`` and keep
-    the margin of ``problem.task``'s discs at every sample."""
-    if current_error < options.tol:
+    ``current`` is the current plan's (error, clearance) (:func:`held_outcome`): its held torques
+    from ``problem.x0`` on the learned model.  If it meets the target within tol and keeps the
+    margin of ``problem.task``'s discs it is kept.  Otherwise the new plan is the robust planner's on
+    ``problem``, brought to the sample grid with ``hold``
+    (:func:`slipplan.tracking.reference.sample_plan`); it is accepted only if its held torques end
+    closer to the target than the current plan's, stay within ``torque_limit`` and keep the margin
+    at every sample (or, where the current plan enters it, enter it no deeper)."""
+    current_error, current_clear = current
+    if current_error < options.tol and clear_enough(current_clear):
         peak = peak_torque(problem.basis, problem.lambda0)
         return None, Replan(sample, effective, "kept", 0, current_error, current_error, peak, 0.0, False)
     start = time.perf_counter()
@@ -117,7 +131,7 @@ def replan(problem: PlanningProblem, current_error: float, options: PlannerOptio
     peak = peak_torque(problem.basis, result.lam) if reference is not None else np.nan
     if reference is not None and reference.u.size:
         peak = max(peak, float(np.max(np.abs(reference.u))))
-    clear = reference is not None and keeps_clear(reference.x[:, :2], problem.task)
+    clear = reference is not None and clear_enough(clearance(reference.x[:, :2], problem.task), current_clear)
     accepted = bool(error < current_error and peak <= torque_limit and clear)
     status = status if accepted or status == "reference_failure" else f"rejected ({status})"
     record = Replan(sample, effective, status, result.iterations, error, current_error, peak, wall, accepted)

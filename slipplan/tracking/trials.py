@@ -26,7 +26,7 @@ import numpy as np
 from slipplan.model.dynamics import output
 from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions
-from slipplan.tracking.constraints import constraint_task
+from slipplan.tracking.constraints import constraint_task, keeps_clear
 from slipplan.tracking.identification import Identifier, Interval, learned_model
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.plant import as_plant
@@ -73,7 +73,7 @@ def next_reference(reference: SampledReference, loop, tol: float, named=None, ai
 
 def _planned(problem, reference: SampledReference, tol: float) -> SampledReference | None:
     """The robust plan of ``problem`` on the reference's grid, or None if it does not converge within
-    the torque limit."""
+    the torque limit and the margin of its discs."""
     options = PlannerOptions(method="robust", tol=tol, simulation=reference.options)
     result = plan(problem, options, n_output=0)
     if not result.converged:
@@ -84,7 +84,8 @@ def _planned(problem, reference: SampledReference, tol: float) -> SampledReferen
     except RuntimeError:  # the sampled reference failed on the identified model
         return None
     limit = reference.problem.model.robot.torque_limit
-    return new if float(np.max(np.abs(new.u))) <= limit else None
+    clear = keeps_clear(new.x[:, :2], problem.task)  # its discs' margin at every sample
+    return new if float(np.max(np.abs(new.u))) <= limit and clear else None
 
 
 def trial_loops(reference: SampledReference, controller_of, plant, options, tol: float) -> list:

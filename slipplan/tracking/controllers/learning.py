@@ -28,9 +28,8 @@ At each sample t_k, with the state measured at t_j (j <= k):
    that only gets closer is driven open loop (its held torques).  When no plan meets the target
    (the planner does not converge), the controller drives open loop whichever torques the learned
    model says end closest: the new plan's or the current plan's, so that on unreachable ground it
-   ends as close as it can rather than let nmpc chase a target out of reach.  At most
-   ``max_replans`` re-plans are started, none with less than ``min_horizon`` s left, and none within
-   ``window`` samples of the last one's start.
+   ends as close as it can rather than let nmpc chase a target out of reach.  At most ``max_replans``
+   start, none with less than ``min_horizon`` s left, none within ``window`` samples of the last.
 
 The measured pose is filtered: pose = prediction + ``pose_gain`` (measured - prediction), the
 prediction being the learned model's held step from the last filtered state (the rates are measured
@@ -51,7 +50,7 @@ from slipplan.model.dynamics import output
 from slipplan.planning.problem import PlannerOptions
 from slipplan.simulation.sampled import held_step, predict
 from slipplan.tracking import replan as replanning
-from slipplan.tracking.constraints import clear_enough, clearance, constraint_task
+from slipplan.tracking.constraints import clear_enough, clearance, constraint_task, unknown_clearance
 from slipplan.tracking.controllers import nmpc
 from slipplan.tracking.identification import Identifier, Interval, learned_model
 from slipplan.tracking.reference import hold_offset
@@ -229,7 +228,7 @@ class Controller:
         pred = predict(inner.model, inner.basis, inner.lam, x, times, sensitivity=False,
                        options=inner.options, p=inner.p)  # fmt: skip
         if not pred.success:
-            return np.inf, np.nan
+            return np.inf, unknown_clearance(self.constraint)
         miss = float(np.linalg.norm(output(pred.x[-1], inner.p) - self.reference.problem.target))
         return miss, clearance(pred.x[:, :2], self.constraint)
 
@@ -277,11 +276,12 @@ class Controller:
                                                ref.t[-1] - ref.t[effective], current_torque,
                                                self.constraint)  # fmt: skip
         rest = current[s.replan_delay :]
-        error = replanning.held_error(model, x_start, rest, ref.problem.target, self.ts, inner.options)
-        options = PlannerOptions(method="robust", max_iter=s.replan_max_iter, simulation=inner.options)
-        new, record = replanning.replan(problem, error, options, self.limit, k, effective, self.ts, ref.hold)
+        outcome = replanning.held_outcome(model, x_start, rest, ref.problem.target, self.ts, inner.options,
+                                          self.constraint)  # fmt: skip
+        opts = PlannerOptions(method="robust", max_iter=s.replan_max_iter, simulation=inner.options)
+        new, record = replanning.replan(problem, outcome, opts, self.limit, k, effective, self.ts, ref.hold)
         self.replans.append(record)
-        if new is not None and record.predicted_error < options.tol:
+        if new is not None and record.predicted_error < opts.tol:
             pending.inner = nmpc.Controller(new, _nmpc_settings(s))
         elif new is not None:
             pending.open_torques = new.u

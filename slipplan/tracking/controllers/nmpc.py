@@ -16,9 +16,11 @@ over [t_k, t_k+1) is the interval's mean of Ps(t) lambda (the prediction's impul
 
 A plan with discs (the obstacle task, :mod:`slipplan.planning.obstacles`) keeps them: where the
 predicted samples come within the margin (plus the task's aim offset), the step adds the obstacle
-task's, in the null space of the terminal task, d3 = -N1 1J^T 1K / (1J N1 1J^T), with the task's
-value and row on the predicted samples (:func:`slipplan.tracking.constraints.obstacle_row`): to
-first order it clears the deficit without moving y(T).
+task's, in the null space of the terminal task, d3 = -N1 1J^T (1K + 1J d) / (1J N1 1J^T), with the task's
+value and row on the predicted samples after the measured one
+(:func:`slipplan.tracking.constraints.obstacle_row`), 1K taken after the terminal step: to first
+order it clears the deficit without moving y(T).  It is shortened where it would take the torques
+past the limit (below).
 
 Its steps keep the nominal robot's torque limit (``robot.torque_limit``): a step whose held torques
 over the remaining samples would pass it is the same least-squares step with the limit as linear
@@ -48,8 +50,8 @@ import numpy as np
 from slipplan.model.dynamics import output_matrix
 from slipplan.model.params import with_friction_and_mass
 from slipplan.simulation.sampled import held_step, predict
-from slipplan.tracking.constraints import obstacle_row, obstacle_task
-from slipplan.tracking.limits import held_rows, limited_step, limited_tail_step
+from slipplan.tracking.constraints import clearing_step, obstacle_row, obstacle_task
+from slipplan.tracking.limits import held_rows, limited_step, limited_tail_step, past_limit, within_limit
 from slipplan.tracking.reference import SampledReference, endpoint_jacobian
 from slipplan.validation import LIMITS, Interval, check_fields, require
 
@@ -189,8 +191,10 @@ class Controller:
         self.estimate = np.clip(theta + step, ESTIMATE_RANGE[0], self.estimate_max)
         self.p = self._adapted(self.estimate)  # self.model stays the nominal: p is what the kernels read
 
-    def replan(self, j: int, x_measured: np.ndarray) -> None:
-        """``iterations`` steps on lambda from the state measured at sample j (module docstring)."""
+    def replan(self, j: int, x_measured: np.ndarray, k: int | None = None) -> None:
+        """``iterations`` steps on lambda from the state measured at sample j, for the torques from
+        sample k on (None: j) (module docstring)."""
+        k = j if k is None else k
         ref, problem = self.reference, self.reference.problem
         times = ref.t[j:]
         for _ in range(self.settings.iterations):
@@ -205,19 +209,15 @@ class Controller:
             e1, j1 = y[-1] - problem.target, cj[-1]
             e2 = (y[1:-1] - self.y_ref[j + 1 : -1]).ravel()
             j2 = cj[1:-1].reshape(-1, self.basis.n_params)
-            step = task_priority_step(e1, j1, e2, j2, self.settings)
+            step = self._trusted(task_priority_step(e1, j1, e2, j2, self.settings), self.lam)
+            if self._past_limit(k, self.lam + step):
+                step = self._trusted(self._limited(k, j1, e1), self.lam)
             if self.obstacles is not None:
-                step = step + self._clearing_step(pred, j1)
-            step = self._trusted(step, self.lam)
-            if self._past_limit(j, self.lam + step):
-                step = self._trusted(self._limited(j, j1, e1), self.lam)
+                step = step + self._within_limit(k, step, self._clearing_step(pred, j1, step))
             self.lam = self.lam + step
 
-    def _past_limit(self, j: int, lam: np.ndarray) -> bool:
-        """The held torques of ``lam`` (plus the offset) pass the limit at a sample from j on."""
-        coefficients = lam.reshape(self.basis.n_inputs, self.basis.n_per_input)
-        u = self._hold[j:] @ coefficients.T + self.torque_offset[j:]
-        return bool(np.max(np.abs(u)) > self.limit) if u.size else False
+    def _past_limit(self, k: int, lam: np.ndarray) -> bool:
+        return past_limit(self._hold[k:], self.torque_offset[k:], lam, self.limit)
 
     def _limited(self, j: int, j1: np.ndarray, e1: np.ndarray) -> np.ndarray:
         """The damped terminal step with the held torques from sample j on within the limit."""
@@ -226,14 +226,17 @@ class Controller:
         rows = held_rows(self._hold[j:])
         return limited_step(j1, e1, mu, self.lam, rows, self.torque_offset[j:].T.ravel(), self.limit)
 
-    def _clearing_step(self, pred, j1: np.ndarray) -> np.ndarray:
-        """The obstacle task's step in the null space of the terminal task (module docstring)."""
+    def _clearing_step(self, pred, j1: np.ndarray, step: np.ndarray) -> np.ndarray:
+        """The obstacle task's step in the null space of the terminal task, to first order clearing
+        what remains of 1K after ``step`` (module docstring); the predicted samples after the
+        measured one (the step cannot move that one)."""
         ts = self.reference.sample_period
-        value, row = obstacle_row(pred.x[:, :2], pred.J[:, :2, :], self.obstacles, ts)
+        value, row = obstacle_row(pred.x[1:, :2], pred.J[1:, :2, :], self.obstacles, ts)
         null = np.eye(j1.shape[1]) - damped_pinv(j1, self.settings.damping) @ j1
-        projected = null @ row
-        kept = float(row @ projected)
-        return -value * projected / kept if value > 0 and kept > 0 else np.zeros_like(row)
+        return clearing_step(value, row, null, step)
+
+    def _within_limit(self, k: int, step: np.ndarray, extra: np.ndarray) -> np.ndarray:
+        return within_limit(self._hold[k:], self.torque_offset[k:], self.lam + step, extra, self.limit)
 
     def _trusted(self, step: np.ndarray, current: np.ndarray) -> np.ndarray:
         """``step`` shortened to at most trust_radius max(|current|, 1)."""
@@ -281,7 +284,7 @@ class Controller:
             u = self.held[0]
         else:
             if k % self.settings.every == 0:
-                self.replan(j, x_measured)
+                self.replan(j, x_measured, k)
             coefficients = self.lam.reshape(self.basis.n_inputs, self.basis.n_per_input)
             u = coefficients @ self._hold[k]
         self.applied[k] = u
