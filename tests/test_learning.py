@@ -142,6 +142,7 @@ def test_learning_is_the_first_registered_controller():
     "setting, key",
     [("controller.window=1", "controller.window"), ("controller.replan_delay=0", "controller.replan_delay"),
      ("controller.pose_gain=2", "controller.pose_gain"), ("controller.memory=1", "controller.memory"),
+     ("controller.peak_friction_max=0.1", "controller.peak_friction_max"),
      ("tracking.trials=0", "tracking.trials")],
 )  # fmt: skip
 def test_a_bad_learning_key_exits_2_with_its_name(setting, key, capsys):

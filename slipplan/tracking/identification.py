@@ -19,9 +19,13 @@ is speeds(x_j) minus the predicted speeds.
     log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the peak slip
     is ~ 1/c2), the mass factor, and a factor of the lateral attenuation k_s (Eq. 3), regularised
     toward the bank's values and bounded (kappa, gamma to :data:`FACTOR_RANGE`, the mass to
-    :data:`MASS_RANGE`, k_s to :data:`K_S_RANGE`), so that with little excitation the estimate
-    stays the bank's.  It is fitted twice: over the bank's window, where each new interval is
-    linearised, and over the last ``memory`` intervals, which is the estimate.
+    :data:`MASS_RANGE`, k_s to :data:`K_S_RANGE`, and kappa c1 to ``peak_friction_max``, so that the
+    peak friction, below c1, stays below it), so that with little excitation the estimate stays the
+    bank's.  Where the wheels roll without creep (MuJoCo's Coulomb contact below mu) the intervals
+    ask for an ever steeper curve and say nothing of its peak: kappa and gamma climb together, and
+    ``peak_friction_max`` (:data:`PEAK_FRICTION_MAX`) keeps the peak on physical ground.  It is
+    fitted twice: over the bank's window, where each new interval is linearised, and over the last
+    ``memory`` intervals, which is the estimate.
 
 The learned model (:func:`learned_model`) is the nominal model on the refined curve with the refined
 mass and k_s; the rest of it (the load split, epsilon) stays the nominal's.
@@ -44,6 +48,9 @@ from slipplan.validation import LIMITS
 
 MASS_RANGE = (0.5, 2.0)  # the mass factor of every estimate stays in this range
 FACTOR_RANGE = (0.2, 5.0)  # the refinement's factors relative to the bank's surface and mass
+#: The refined peak friction's default bound: 1.5 x Table 2's largest peak (dry asphalt's 1.17), 35 %
+#: above the grippiest ground of the matrix (dry asphalt with c1 x 1.1: 1.30).
+PEAK_FRICTION_MAX = 1.5 * max(s.peak_friction for s in SURFACES.values())
 K_S_RANGE = (0.5, 0.999)  # the refined k_s stays here (below 1: room for its forward difference)
 REGULARISATION = 1e-7  # (m/s)^2 per unit log-factor^2 (mass: per unit factor^2)
 RELATIVE_STEP = 1e-4  # of each forward difference
@@ -176,12 +183,13 @@ def _curve_packed(model: SlipModel):
     return packed
 
 
-def _curve_bounds(model: SlipModel) -> tuple[np.ndarray, np.ndarray]:
+def _curve_bounds(model: SlipModel, peak_friction_max: float) -> tuple[np.ndarray, np.ndarray]:
     """The bounds of theta = log (kappa, gamma, mass, k_s factor) on ``model``'s surface: the ranges
-    of the module docstring, and inside the limits of a surface's c1, c2, c3 (with a margin for the
-    forward differences)."""
+    of the module docstring, kappa c1 at most ``peak_friction_max``, and inside the limits of a
+    surface's c1, c2, c3 (with a margin for the forward differences)."""
     s, k_s = model.surface, model.lateral_attenuation
-    room = [LIMITS["surface.c1"].hi / s.c1, LIMITS["surface.c3"].hi / s.c3 if s.c3 else math.inf]
+    room = [LIMITS["surface.c1"].hi / s.c1, LIMITS["surface.c3"].hi / s.c3 if s.c3 else math.inf,
+            peak_friction_max / s.c1]  # fmt: skip
     kappa = math.log(min(FACTOR_RANGE[1], 0.99 * min(room)))
     gamma = math.log(min(FACTOR_RANGE[1], 0.99 * LIMITS["surface.c2"].hi / s.c2))
     low = math.log(FACTOR_RANGE[0])
@@ -193,9 +201,10 @@ class Identifier:
     """(a), then (b) of the module docstring: the estimate after every measured interval."""
 
     def __init__(self, nominal: SlipModel, ts: float, options: IntegratorOptions, window: int,
-                 excitation: float, memory: int) -> None:  # fmt: skip
+                 excitation: float, memory: int,
+                 peak_friction_max: float = PEAK_FRICTION_MAX) -> None:  # fmt: skip
         self.ts, self.options, self.window, self.excitation = ts, options, window, excitation
-        self.memory = memory
+        self.memory, self.peak_friction_max = memory, peak_friction_max
         self.names = tuple(SURFACES)
         self.models = [dataclasses.replace(nominal, surface=SURFACES[n]) for n in self.names]
         self.packed = [_mass_packed(m) for m in self.models]
@@ -257,7 +266,7 @@ class Identifier:
     def _start_curve(self, i: int) -> bool:
         """(b) afresh from surface i: the whole window linearised at the bank's mass."""
         prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0]), 0.0])
-        lo, hi = _curve_bounds(self.models[i])
+        lo, hi = _curve_bounds(self.models[i], self.peak_friction_max)
         curve, remembered = WindowFit(self.window, prior, lo, hi), WindowFit(self.memory, prior, lo, hi)
         if not all(self._refine(i, curve, remembered, interval) is not None for interval in self.intervals):
             return False

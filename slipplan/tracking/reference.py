@@ -160,3 +160,13 @@ def sample_plan(
     x = _plain(problem, u, sample_period, options)  # the states exactly as the plant integrates them
     e = output(x[-1], p) - problem.target
     return SampledReference(problem, lam, hold, t, u, x, a, b, float(np.linalg.norm(e)), corrections, options)
+
+
+def hold_offset(reference: SampledReference) -> np.ndarray:
+    """(N, 2): the reference's held torques minus the interval means of its plan's u(t): what the
+    hold adds so that the sampled motion meets the target.  nmpc's torque (the mean of its
+    coefficients' u(t)) plus it is the reference's own torque where nmpc keeps the plan."""
+    basis = reference.problem.basis
+    coefficients = reference.lam.reshape(basis.n_inputs, basis.n_per_input)
+    means = basis.mean_rows(reference.t[:-1], reference.t[1:]) @ coefficients.T
+    return reference.u - means

@@ -51,7 +51,8 @@ from slipplan.planning.problem import PlannerOptions
 from slipplan.simulation.sampled import held_step, predict
 from slipplan.tracking import replan as replanning
 from slipplan.tracking.controllers import nmpc
-from slipplan.tracking.identification import Identifier, Interval, learned_model
+from slipplan.tracking.identification import PEAK_FRICTION_MAX, Identifier, Interval, learned_model
+from slipplan.tracking.reference import hold_offset
 from slipplan.validation import Interval as Bound
 from slipplan.validation import check_fields
 
@@ -69,6 +70,7 @@ BOUNDS = {
     "min_horizon": Bound(0.0, 1e4),  # s: no re-plan with less time left
     "replan_max_iter": Bound(1, 1e4, integer=True),  # the robust planner's iterations
     "pose_gain": Bound(0.0, 1.0, lo_open=True),  # the pose filter's gain (1: the measured pose itself)
+    "peak_friction_max": Bound(0.5, 10.0),  # the refined curve's peak friction stays below it
 }
 
 
@@ -84,6 +86,7 @@ class Settings(nmpc.Settings):
     min_horizon: float = 0.5
     replan_max_iter: int = 30
     pose_gain: float = 0.1
+    peak_friction_max: float = PEAK_FRICTION_MAX
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -92,16 +95,6 @@ class Settings(nmpc.Settings):
 
 def _nmpc_settings(settings: Settings) -> nmpc.Settings:
     return nmpc.Settings(**{f.name: getattr(settings, f.name) for f in dataclasses.fields(nmpc.Settings)})
-
-
-def hold_offset(reference) -> np.ndarray:
-    """(N, 2): the reference's held torques minus the interval means of its plan's u(t): what the
-    hold adds so that the sampled motion meets the target.  nmpc's torque (the mean of its
-    coefficients' u(t)) plus it is the reference's own torque where nmpc keeps the plan."""
-    basis = reference.problem.basis
-    coefficients = reference.lam.reshape(basis.n_inputs, basis.n_per_input)
-    means = basis.mean_rows(reference.t[:-1], reference.t[1:]) @ coefficients.T
-    return reference.u - means
 
 
 @dataclass
@@ -121,9 +114,8 @@ class Controller:
         self.nominal = reference.problem.model
         self.limit = self.nominal.robot.torque_limit
         self.ts, n = reference.sample_period, reference.n_samples
-        self.identifier = Identifier(
-            self.nominal, self.ts, reference.options, settings.window, settings.excitation, settings.memory
-        )
+        fits = (settings.window, settings.excitation, settings.memory, settings.peak_friction_max)
+        self.identifier = Identifier(self.nominal, self.ts, reference.options, *fits)
         self.inner, self.offset = nmpc.Controller(reference, _nmpc_settings(settings)), 0
         self.hold_offset = hold_offset(reference)
         self.open_torques: np.ndarray | None = reference.u  # until identified: the plan, open loop
