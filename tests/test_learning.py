@@ -11,7 +11,7 @@ from slipplan.planning import plan
 from slipplan.planning.problem import PlannerOptions
 from slipplan.tracking import replan as replanning
 from slipplan.tracking.controllers import CONTROLLERS, learning, open_loop
-from slipplan.tracking.identification import Identifier, Interval
+from slipplan.tracking.identification import Identifier, Interval, bounded_solve
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.reference import sample_plan
@@ -52,6 +52,24 @@ def test_identification_recovers_a_table2_surface_from_its_own_simulated_measure
     peak = SURFACES[surface].peak_friction
     assert first.surface == surface or abs(first.peak_friction - peak) <= 0.05 * peak
     assert first.mass_factor == pytest.approx(1.0, rel=0.01)
+
+
+def test_the_refinements_bounded_fit_is_the_box_constrained_least_squares_minimum():
+    """:func:`bounded_solve` against scipy's bounded least squares on random problems of the refinement's
+    size, most with some bounds active: the same minimiser."""
+    from scipy.optimize import lsq_linear
+
+    rng = np.random.default_rng(7)
+    active = 0
+    for _ in range(300):
+        m, y = rng.standard_normal((6, 4)), rng.standard_normal(6)
+        lo = -rng.uniform(0.0, 1.0, 4)
+        hi = rng.uniform(0.0, 1.0, 4)
+        theta = bounded_solve(m.T @ m, m.T @ y, lo, hi)
+        reference = lsq_linear(m, y, bounds=(lo, hi), tol=1e-12).x
+        np.testing.assert_allclose(theta, reference, atol=1e-8)
+        active += bool(np.any((theta == lo) | (theta == hi)))
+    assert active > 200
 
 
 def test_on_the_nominal_model_a_replan_from_a_state_on_the_reference_changes_nothing(fig3_reference):

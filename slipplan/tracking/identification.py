@@ -18,12 +18,14 @@ is speeds(x_j) minus the predicted speeds.
 (b) **The refinement**: from the named surface and its mass, the same least squares on four
     log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the peak slip
     is ~ 1/c2), the mass factor, and a factor of the lateral attenuation k_s (Eq. 3), regularised
-    toward the bank's values and bounded (kappa, gamma to :data:`FACTOR_RANGE`, the mass to
-    :data:`MASS_RANGE`, k_s to :data:`K_S_RANGE`, and kappa c1 to ``peak_friction_max``, so that the
-    peak friction, below c1, stays below it), so that with little excitation the estimate stays the
-    bank's.  Where the wheels roll without creep (MuJoCo's Coulomb contact below mu) the intervals
-    ask for an ever steeper curve and say nothing of its peak: kappa and gamma climb together, and
-    ``peak_friction_max`` (:data:`PEAK_FRICTION_MAX`) keeps the peak on physical ground.  It is
+    toward the bank's values, so that with little excitation the estimate stays the bank's, and
+    bounded (:func:`bounded_solve`): kappa to :data:`FACTOR_RANGE` and kappa c1 to
+    ``peak_friction_max`` (:data:`PEAK_FRICTION_MAX`; the peak friction is below c1), gamma from
+    :data:`FACTOR_RANGE`'s low end up to the limit of c2, the mass to :data:`MASS_RANGE`, k_s to
+    :data:`K_S_RANGE`.  Where the wheels roll without creep (MuJoCo's Coulomb contact below mu) the
+    intervals ask for an ever steeper curve, kappa gamma c1 c2, and say nothing of its peak: the
+    peak stays on physical ground and the steepness goes to gamma (a stiffer contact, not a
+    grippier one).  It is
     fitted twice: over the bank's window, where each new interval is linearised, and over the last
     ``memory`` intervals, which is the estimate.
 
@@ -47,7 +49,7 @@ from slipplan.simulation.sampled import held_step
 from slipplan.validation import LIMITS
 
 MASS_RANGE = (0.5, 2.0)  # the mass factor of every estimate stays in this range
-FACTOR_RANGE = (0.2, 5.0)  # the refinement's factors relative to the bank's surface and mass
+FACTOR_RANGE = (0.2, 5.0)  # kappa's range, gamma's low end: relative to the bank's surface
 #: The refined peak friction's default bound: 1.5 x Table 2's largest peak (dry asphalt's 1.17), 35 %
 #: above the grippiest ground of the matrix (dry asphalt with c1 x 1.1: 1.30).
 PEAK_FRICTION_MAX = 1.5 * max(s.peak_friction for s in SURFACES.values())
@@ -124,11 +126,36 @@ def linearised(packed, theta: np.ndarray, model: SlipModel, interval: Interval, 
     return here, np.array(columns).T
 
 
+def bounded_solve(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """argmin 1/2 t^T a t - b^T t within [lo, hi] (``a`` symmetric positive definite), by active sets:
+    the components a solve puts past a bound are fixed there and the others solved again; a fixed one
+    whose gradient points inside is freed again, until none is past and none pulls inside."""
+    n = b.size
+    theta, fixed = np.linalg.solve(a, b), np.zeros(n, dtype=bool)
+    for _ in range(8 * n):
+        out = ~fixed & ((theta < lo) | (theta > hi))
+        if out.any():
+            fixed |= out
+            theta[out] = np.clip(theta[out], lo[out], hi[out])
+        else:
+            g = a @ theta - b
+            inside = fixed & np.where(theta <= lo, g < 0.0, g > 0.0)
+            if not inside.any():
+                break
+            fixed[np.argmax(np.abs(g) * inside)] = False
+        free = ~fixed
+        if free.any():
+            rest = b[free] - a[np.ix_(free, fixed)] @ theta[fixed]
+            theta[free] = np.linalg.solve(a[np.ix_(free, free)], rest)
+    return theta
+
+
 class WindowFit:
     """Regularised least squares over the last ``window`` linearised intervals (module docstring).
 
     Entry e holds the residual r_e and the derivative P_e taken at theta_e; the fit minimises
-    sum_e |r_e - P_e (theta - theta_e)|^2 + REGULARISATION |theta - prior|^2 within [lo, hi]."""
+    sum_e |r_e - P_e (theta - theta_e)|^2 + REGULARISATION |theta - prior|^2 within [lo, hi]
+    (:func:`bounded_solve`)."""
 
     def __init__(self, window: int, prior: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
         self.window, self.prior, self.lo, self.hi = window, prior, lo, hi
@@ -148,7 +175,7 @@ class WindowFit:
             self.sums = [s - t for s, t in zip(self.sums, old, strict=True)]
         ptp, ptc, ctc = self.sums
         reg = REGULARISATION * np.eye(self.theta.size)
-        self.theta = np.clip(np.linalg.solve(ptp + reg, ptc + REGULARISATION * self.prior), self.lo, self.hi)
+        self.theta = bounded_solve(ptp + reg, ptc + REGULARISATION * self.prior, self.lo, self.hi)
         theta = self.theta  # sum |c_e - P_e theta|^2, expanded
         fit = ctc - 2.0 * theta @ ptc + theta @ ptp @ theta
         self.score = float(max(fit, 0.0)) + REGULARISATION * float(np.sum((theta - self.prior) ** 2))
@@ -191,7 +218,7 @@ def _curve_bounds(model: SlipModel, peak_friction_max: float) -> tuple[np.ndarra
     room = [LIMITS["surface.c1"].hi / s.c1, LIMITS["surface.c3"].hi / s.c3 if s.c3 else math.inf,
             peak_friction_max / s.c1]  # fmt: skip
     kappa = math.log(min(FACTOR_RANGE[1], 0.99 * min(room)))
-    gamma = math.log(min(FACTOR_RANGE[1], 0.99 * LIMITS["surface.c2"].hi / s.c2))
+    gamma = math.log(0.99 * LIMITS["surface.c2"].hi / s.c2)
     low = math.log(FACTOR_RANGE[0])
     lo = np.array([low, low, math.log(MASS_RANGE[0]), math.log(K_S_RANGE[0] / k_s)])
     return lo, np.array([kappa, gamma, math.log(MASS_RANGE[1]), math.log(K_S_RANGE[1] / k_s)])
