@@ -11,7 +11,8 @@ from slipplan.planning import plan
 from slipplan.planning.problem import PlannerOptions
 from slipplan.tracking import replan as replanning
 from slipplan.tracking.controllers import CONTROLLERS, learning, open_loop
-from slipplan.tracking.identification import Identifier, Interval, bounded_solve
+from slipplan.tracking.fit import bounded_solve
+from slipplan.tracking.identification import Identifier, Interval
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.reference import sample_plan
@@ -70,6 +71,21 @@ def test_the_refinements_bounded_fit_is_the_box_constrained_least_squares_minimu
         np.testing.assert_allclose(theta, reference, atol=1e-8)
         active += bool(np.any((theta == lo) | (theta == hi)))
     assert active > 200
+
+
+def test_a_ground_grippier_than_the_plans_is_identified_with_its_own_peak_friction():
+    """Fig. 6's plan (snow, peak 0.19) driven open loop on dry asphalt (1.17): where the ground shows its
+    curve the identified peak is the true one within 5 %, not the plan's (the peak bound's fallback
+    to the plan's surface acts only on a peak the intervals have not shown)."""
+    problem, options = paper_problem("fig6")
+    lam = plan(problem, options, n_output=0).lam
+    reference = sample_plan(problem, lam, TS, tol=options.tol, options=options.simulation)
+    truth = true_model(problem.model, Mismatch(surface="asphalt_dry"))
+    loop = closed_loop(reference, open_loop.Controller(reference), truth, TrackingOptions())
+    identifier = Identifier(problem.model, TS, reference.options, 4, 1e-12, 8)
+    for k in range(1, loop.u.shape[0]):
+        estimate = identifier.update(Interval(loop.x[k - 1], loop.u[k - 1], loop.x[k]))
+    assert estimate.peak_friction == pytest.approx(SURFACES["asphalt_dry"].peak_friction, rel=0.05)
 
 
 def test_on_the_nominal_model_a_replan_from_a_state_on_the_reference_changes_nothing(fig3_reference):

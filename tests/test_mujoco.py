@@ -203,31 +203,36 @@ def test_wheels_sliding_fast_in_mujoco_lift_the_robot_and_rolling_ones_do_not():
     assert largest_lift(plant(), (GENTLE, GENTLE)) < 1e-6
 
 
-def peak_frictions_identified_in_mujoco(reference, peak_friction_max: float) -> list[float]:
-    """The identification's peak friction after each interval of ``reference`` driven open loop in MuJoCo."""
+def estimates_in_mujoco(reference, peak_friction_max: float) -> list:
+    """The identification's estimate after each interval of ``reference`` driven open loop in MuJoCo."""
     from slipplan.tracking.controllers import open_loop
     from slipplan.tracking.identification import Identifier, Interval
 
     model = reference.problem.model
     loop = closed_loop(reference, open_loop.Controller(reference), MujocoPlant(model), TrackingOptions())
     identifier = Identifier(model, reference.sample_period, reference.options, 4, 1e-12, 8, peak_friction_max)
-    return [identifier.update(Interval(loop.x[k - 1], loop.u[k - 1], loop.x[k])).peak_friction
-            for k in range(1, loop.u.shape[0])]  # fmt: skip
+    return [
+        identifier.update(Interval(loop.x[k - 1], loop.u[k - 1], loop.x[k]))
+        for k in range(1, loop.u.shape[0])
+    ]
 
 
 def test_the_learning_controllers_identified_peak_friction_stays_within_its_bound(fig3, fig3_options):
     """MuJoCo's wheels roll on dry asphalt without creep (Coulomb friction below mu): the intervals of
-    Fig. 3's plan ask for an ever steeper curve and say nothing of its peak, so an unbounded refinement
-    climbs far past any Table 2 surface; with the default ``controller.peak_friction_max`` every
-    estimate stays within it."""
+    Fig. 3's plan ask for an ever steeper curve and say nothing of its peak.  The steepness goes to the
+    curve's c2: at zero slip it ends steeper than every Table 2 curve, while the peak friction stays
+    within ``controller.peak_friction_max`` and, the peak unseen, within the plan's surface's."""
     from slipplan.tracking.controllers import learning
     from slipplan.tracking.identification import PEAK_FRICTION_MAX
 
     assert learning.Settings().peak_friction_max == PEAK_FRICTION_MAX
     lam = plan(fig3, fig3_options, n_output=0).lam
     reference = sample_plan(fig3, lam, 0.05, tol=fig3_options.tol, options=fig3_options.simulation)
-    assert max(peak_frictions_identified_in_mujoco(reference, 10.0)) > 2.0 * PEAK_FRICTION_MAX
-    assert max(peak_frictions_identified_in_mujoco(reference, PEAK_FRICTION_MAX)) <= PEAK_FRICTION_MAX
+    estimates = estimates_in_mujoco(reference, PEAK_FRICTION_MAX)
+    plans_peak = fig3.model.surface.peak_friction
+    assert max(e.peak_friction for e in estimates) <= min(plans_peak, PEAK_FRICTION_MAX) + 1e-12
+    steepest = max(c.c1 * c.c2 for c in SURFACES.values())
+    assert estimates[-1].c1 * estimates[-1].c2 > 2.0 * steepest
 
 
 def test_nothing_but_the_mujoco_plant_imports_mujoco_and_without_it_the_choice_fails_by_its_key(monkeypatch):

@@ -8,8 +8,8 @@ is speeds(x_j) minus the predicted speeds.
 
 (a) **The bank**: the nominal robot on each of the seven Table 2 surfaces, each with its own mass
     factor m_i.  Every model's residual r_e and its derivative by m_i (a forward difference) are
-    kept over the last ``window`` intervals (:class:`WindowFit`); m_i is the regularised
-    least-squares fit over them (bounded to :data:`MASS_RANGE`) and the surface's score is the
+    kept over the last ``window`` intervals (:class:`~slipplan.tracking.fit.WindowFit`); m_i is the
+    regularised least-squares fit over them (bounded to :data:`MASS_RANGE`) and the surface's score is the
     fit's sum of squares.  The bank names the surface of the smallest score once the window is full
     and the scores tell the surfaces apart: the next-best score exceeds the best by more than
     ``excitation`` per interval.  Until then the estimate holds (at the start: the nominal model).
@@ -19,13 +19,15 @@ is speeds(x_j) minus the predicted speeds.
     log-factors: kappa scales mu(s) (c1 and c3: the peak friction), gamma scales c2 (the peak slip
     is ~ 1/c2), the mass factor, and a factor of the lateral attenuation k_s (Eq. 3), regularised
     toward the bank's values, so that with little excitation the estimate stays the bank's, and
-    bounded (:func:`bounded_solve`): kappa to :data:`FACTOR_RANGE` and kappa c1 to
+    bounded (:func:`~slipplan.tracking.fit.bounded_solve`): kappa to :data:`FACTOR_RANGE` and kappa c1 to
     ``peak_friction_max`` (:data:`PEAK_FRICTION_MAX`; the peak friction is below c1), gamma from
     :data:`FACTOR_RANGE`'s low end up to the limit of c2, the mass to :data:`MASS_RANGE`, k_s to
     :data:`K_S_RANGE`.  Where the wheels roll without creep (MuJoCo's Coulomb contact below mu) the
     intervals ask for an ever steeper curve, kappa gamma c1 c2, and say nothing of its peak: the
-    peak stays on physical ground and the steepness goes to gamma (a stiffer contact, not a
-    grippier one).  It is
+    steepness goes to gamma (a stiffer contact, not a grippier one), and once a fit would put the
+    peak at ``peak_friction_max`` it is solved, from then on, with the peak at most the nominal
+    surface's (the plan's): the intervals have not shown the peak, and the one the plan was made
+    for is the one there is reason to believe.  It is
     fitted twice: over the bank's window, where each new interval is linearised, and over the last
     ``memory`` intervals, which is the estimate.
 
@@ -46,6 +48,7 @@ from slipplan.model.params import P_MASS, P_WHEEL_LOAD, SlipModel
 from slipplan.model.surfaces import SURFACES, Surface
 from slipplan.simulation.options import IntegratorOptions
 from slipplan.simulation.sampled import held_step
+from slipplan.tracking.fit import WindowFit
 from slipplan.validation import LIMITS
 
 MASS_RANGE = (0.5, 2.0)  # the mass factor of every estimate stays in this range
@@ -54,7 +57,6 @@ FACTOR_RANGE = (0.2, 5.0)  # kappa's range, gamma's low end: relative to the ban
 #: above the grippiest ground of the matrix (dry asphalt with c1 x 1.1: 1.30).
 PEAK_FRICTION_MAX = 1.5 * max(s.peak_friction for s in SURFACES.values())
 K_S_RANGE = (0.5, 0.999)  # the refined k_s stays here (below 1: room for its forward difference)
-REGULARISATION = 1e-7  # (m/s)^2 per unit log-factor^2 (mass: per unit factor^2)
 RELATIVE_STEP = 1e-4  # of each forward difference
 
 
@@ -126,61 +128,6 @@ def linearised(packed, theta: np.ndarray, model: SlipModel, interval: Interval, 
     return here, np.array(columns).T
 
 
-def bounded_solve(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """argmin 1/2 t^T a t - b^T t within [lo, hi] (``a`` symmetric positive definite), by active sets:
-    the components a solve puts past a bound are fixed there and the others solved again; a fixed one
-    whose gradient points inside is freed again, until none is past and none pulls inside."""
-    n = b.size
-    theta, fixed = np.linalg.solve(a, b), np.zeros(n, dtype=bool)
-    for _ in range(8 * n):
-        out = ~fixed & ((theta < lo) | (theta > hi))
-        if out.any():
-            fixed |= out
-            theta[out] = np.clip(theta[out], lo[out], hi[out])
-        else:
-            g = a @ theta - b
-            inside = fixed & np.where(theta <= lo, g < 0.0, g > 0.0)
-            if not inside.any():
-                break
-            fixed[np.argmax(np.abs(g) * inside)] = False
-        free = ~fixed
-        if free.any():
-            rest = b[free] - a[np.ix_(free, fixed)] @ theta[fixed]
-            theta[free] = np.linalg.solve(a[np.ix_(free, free)], rest)
-    return theta
-
-
-class WindowFit:
-    """Regularised least squares over the last ``window`` linearised intervals (module docstring).
-
-    Entry e holds the residual r_e and the derivative P_e taken at theta_e; the fit minimises
-    sum_e |r_e - P_e (theta - theta_e)|^2 + REGULARISATION |theta - prior|^2 within [lo, hi]
-    (:func:`bounded_solve`)."""
-
-    def __init__(self, window: int, prior: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-        self.window, self.prior, self.lo, self.hi = window, prior, lo, hi
-        self.theta, self.score = prior.copy(), 0.0
-        n = prior.size
-        self.terms: deque = deque()  # per entry (P^T P, P^T c, c^T c) with c = r + P theta_e
-        self.sums = [np.zeros((n, n)), np.zeros(n), 0.0]
-
-    def add(self, r: np.ndarray, p: np.ndarray, at: np.ndarray | None = None) -> None:
-        """One more entry: r and P taken at theta = ``at`` (None: this fit's own theta)."""
-        c = r + p @ (self.theta if at is None else at)
-        term = (p.T @ p, p.T @ c, float(c @ c))
-        self.terms.append(term)
-        self.sums = [s + t for s, t in zip(self.sums, term, strict=True)]
-        if len(self.terms) > self.window:  # the oldest entry leaves the window
-            old = self.terms.popleft()
-            self.sums = [s - t for s, t in zip(self.sums, old, strict=True)]
-        ptp, ptc, ctc = self.sums
-        reg = REGULARISATION * np.eye(self.theta.size)
-        self.theta = bounded_solve(ptp + reg, ptc + REGULARISATION * self.prior, self.lo, self.hi)
-        theta = self.theta  # sum |c_e - P_e theta|^2, expanded
-        fit = ctc - 2.0 * theta @ ptc + theta @ ptp @ theta
-        self.score = float(max(fit, 0.0)) + REGULARISATION * float(np.sum((theta - self.prior) ** 2))
-
-
 def _mass_packed(model: SlipModel):
     p, follows = model.pack(), model.wheel_load is None
 
@@ -210,10 +157,11 @@ def _curve_packed(model: SlipModel):
     return packed
 
 
-def _curve_bounds(model: SlipModel, peak_friction_max: float) -> tuple[np.ndarray, np.ndarray]:
-    """The bounds of theta = log (kappa, gamma, mass, k_s factor) on ``model``'s surface: the ranges
-    of the module docstring, kappa c1 at most ``peak_friction_max``, and inside the limits of a
-    surface's c1, c2, c3 (with a margin for the forward differences)."""
+def _curve_bounds(model: SlipModel, peak_friction_max: float, nominal_peak: float):
+    """(lo, hi, unobserved): the bounds of theta = log (kappa, gamma, mass, k_s factor) on ``model``'s
+    surface: the ranges of the module docstring, kappa c1 at most ``peak_friction_max``, and inside
+    the limits of a surface's c1, c2, c3 (with a margin for the forward differences); unobserved: the
+    same with kappa c1 at most ``nominal_peak``."""
     s, k_s = model.surface, model.lateral_attenuation
     room = [LIMITS["surface.c1"].hi / s.c1, LIMITS["surface.c3"].hi / s.c3 if s.c3 else math.inf,
             peak_friction_max / s.c1]  # fmt: skip
@@ -221,7 +169,10 @@ def _curve_bounds(model: SlipModel, peak_friction_max: float) -> tuple[np.ndarra
     gamma = math.log(0.99 * LIMITS["surface.c2"].hi / s.c2)
     low = math.log(FACTOR_RANGE[0])
     lo = np.array([low, low, math.log(MASS_RANGE[0]), math.log(K_S_RANGE[0] / k_s)])
-    return lo, np.array([kappa, gamma, math.log(MASS_RANGE[1]), math.log(K_S_RANGE[1] / k_s)])
+    hi = np.array([kappa, gamma, math.log(MASS_RANGE[1]), math.log(K_S_RANGE[1] / k_s)])
+    cautious = hi.copy()
+    cautious[0] = min(kappa, math.log(nominal_peak / s.c1))
+    return lo, hi, (np.minimum(lo, cautious), cautious)
 
 
 class Identifier:
@@ -232,6 +183,7 @@ class Identifier:
                  peak_friction_max: float = PEAK_FRICTION_MAX) -> None:  # fmt: skip
         self.ts, self.options, self.window, self.excitation = ts, options, window, excitation
         self.memory, self.peak_friction_max = memory, peak_friction_max
+        self.nominal_peak = min(nominal.surface.peak_friction, peak_friction_max)
         self.names = tuple(SURFACES)
         self.models = [dataclasses.replace(nominal, surface=SURFACES[n]) for n in self.names]
         self.packed = [_mass_packed(m) for m in self.models]
@@ -293,8 +245,8 @@ class Identifier:
     def _start_curve(self, i: int) -> bool:
         """(b) afresh from surface i: the whole window linearised at the bank's mass."""
         prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0]), 0.0])
-        lo, hi = _curve_bounds(self.models[i], self.peak_friction_max)
-        curve, remembered = WindowFit(self.window, prior, lo, hi), WindowFit(self.memory, prior, lo, hi)
+        bounds = _curve_bounds(self.models[i], self.peak_friction_max, self.nominal_peak)
+        curve, remembered = WindowFit(self.window, prior, *bounds), WindowFit(self.memory, prior, *bounds)
         if not all(self._refine(i, curve, remembered, interval) is not None for interval in self.intervals):
             return False
         self.named, self.curve, self.remembered = i, curve, remembered
