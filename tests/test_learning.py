@@ -1,6 +1,7 @@
 """The learning tracker: online identification, re-planning on what was learned, learning across trials."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from slipplan.planning import plan
 from slipplan.planning.problem import PlannerOptions
 from slipplan.tracking import replan as replanning
 from slipplan.tracking.controllers import CONTROLLERS, learning, open_loop
-from slipplan.tracking.fit import bounded_solve
+from slipplan.tracking.fit import REGULARISATION, bounded_solve
 from slipplan.tracking.identification import Identifier, Interval
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
@@ -57,20 +58,26 @@ def test_identification_recovers_a_table2_surface_from_its_own_simulated_measure
 
 def test_the_refinements_bounded_fit_is_the_box_constrained_least_squares_minimum():
     """:func:`bounded_solve` against scipy's bounded least squares on random problems of the refinement's
-    size, most with some bounds active: the same minimiser."""
+    size, regularised as the fit is, most with some bounds active, half of them with two nearly
+    collinear columns (kappa and gamma where the wheels only creep): within the bounds, and no larger a
+    sum of squares."""
     from scipy.optimize import lsq_linear
 
     rng = np.random.default_rng(7)
     active = 0
-    for _ in range(300):
-        m, y = rng.standard_normal((6, 4)), rng.standard_normal(6)
-        lo = -rng.uniform(0.0, 1.0, 4)
-        hi = rng.uniform(0.0, 1.0, 4)
-        theta = bounded_solve(m.T @ m, m.T @ y, lo, hi)
+    for i in range(400):
+        m, y = rng.standard_normal((6, 4)), 3.0 * rng.standard_normal(6)
+        if i % 2:
+            m[:, 1] = m[:, 0] + 1e-5 * rng.standard_normal(6)
+        lo, hi = -rng.uniform(0.0, 1.0, 4), rng.uniform(0.0, 1.0, 4)
+        m, y = np.vstack([m, math.sqrt(REGULARISATION) * np.eye(4)]), np.concatenate([y, np.zeros(4)])
+        theta = bounded_solve(m.T @ m, m.T @ y, lo, hi)  # as the fit solves it: regularised
         reference = lsq_linear(m, y, bounds=(lo, hi), tol=1e-12).x
-        np.testing.assert_allclose(theta, reference, atol=1e-8)
+        assert np.all((lo <= theta) & (theta <= hi))
+        cost = np.sum((m @ theta - y) ** 2)
+        assert cost <= np.sum((m @ reference - y) ** 2) + 1e-9 * np.sum(y**2)
         active += bool(np.any((theta == lo) | (theta == hi)))
-    assert active > 200
+    assert active > 300
 
 
 def test_a_ground_grippier_than_the_plans_is_identified_with_its_own_peak_friction():

@@ -10,26 +10,34 @@ REGULARISATION = 1e-7  # (m/s)^2 per unit log-factor^2 (mass: per unit factor^2)
 
 
 def bounded_solve(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """argmin 1/2 t^T a t - b^T t within [lo, hi] (``a`` symmetric positive definite), by active sets:
-    the components a solve puts past a bound are fixed there and the others solved again; a fixed one
-    whose gradient points inside is freed again, until none is past and none pulls inside."""
-    n = b.size
-    theta, fixed = np.linalg.solve(a, b), np.zeros(n, dtype=bool)
-    for _ in range(8 * n):
-        out = ~fixed & ((theta < lo) | (theta > hi))
-        if out.any():
-            fixed |= out
-            theta[out] = np.clip(theta[out], lo[out], hi[out])
-        else:
-            g = a @ theta - b
-            inside = fixed & np.where(theta <= lo, g < 0.0, g > 0.0)
-            if not inside.any():
-                break
-            fixed[np.argmax(np.abs(g) * inside)] = False
+    """argmin 1/2 t^T a t - b^T t within [lo, hi] (``a`` symmetric positive definite), by a primal
+    active set that stays within the bounds: from the clipped unconstrained minimum, the free
+    components are solved with the fixed ones at their bounds and moved toward that solution as far
+    as the bounds let them (a component that meets its bound is fixed there); once the step is a
+    full one, a fixed component whose gradient points inside is freed, until none does."""
+    theta = np.clip(np.linalg.solve(a, b), lo, hi)
+    fixed = (theta <= lo) | (theta >= hi)
+    for _ in range(10 * b.size + 10):
+        target = theta.copy()
         free = ~fixed
         if free.any():
             rest = b[free] - a[np.ix_(free, fixed)] @ theta[fixed]
-            theta[free] = np.linalg.solve(a[np.ix_(free, free)], rest)
+            target[free] = np.linalg.solve(a[np.ix_(free, free)], rest)
+        step = target - theta
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(step > 0, (hi - theta) / step, np.where(step < 0, (lo - theta) / step, np.inf))
+        room[fixed] = np.inf
+        alpha = min(1.0, float(room.min()))
+        theta = np.clip(theta + alpha * step, lo, hi)
+        if alpha < 1.0:  # a free component met its bound: fixed there, exactly
+            k = int(np.argmin(room))
+            fixed[k], theta[k] = True, hi[k] if step[k] > 0 else lo[k]
+            continue
+        g = a @ theta - b
+        inside = fixed & np.where(theta <= lo, g < 0.0, g > 0.0)
+        if not inside.any():
+            break
+        fixed[int(np.argmax(np.abs(g) * inside))] = False
     return theta
 
 
