@@ -1,6 +1,7 @@
 """The learning tracker: online identification, re-planning on what was learned, learning across trials."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ from slipplan.planning import plan
 from slipplan.planning.problem import PlannerOptions
 from slipplan.tracking import replan as replanning
 from slipplan.tracking.controllers import CONTROLLERS, learning, open_loop
+from slipplan.tracking.fit import REGULARISATION, bounded_solve
 from slipplan.tracking.identification import Identifier, Interval
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
@@ -52,6 +54,45 @@ def test_identification_recovers_a_table2_surface_from_its_own_simulated_measure
     peak = SURFACES[surface].peak_friction
     assert first.surface == surface or abs(first.peak_friction - peak) <= 0.05 * peak
     assert first.mass_factor == pytest.approx(1.0, rel=0.01)
+
+
+def test_the_refinements_bounded_fit_is_the_box_constrained_least_squares_minimum():
+    """:func:`bounded_solve` against scipy's bounded least squares on random problems of the refinement's
+    size, regularised as the fit is, most with some bounds active, half of them with two nearly
+    collinear columns (kappa and gamma where the wheels only creep): within the bounds, and no larger a
+    sum of squares."""
+    from scipy.optimize import lsq_linear
+
+    rng = np.random.default_rng(7)
+    active = 0
+    for i in range(400):
+        m, y = rng.standard_normal((6, 4)), 3.0 * rng.standard_normal(6)
+        if i % 2:
+            m[:, 1] = m[:, 0] + 1e-5 * rng.standard_normal(6)
+        lo, hi = -rng.uniform(0.0, 1.0, 4), rng.uniform(0.0, 1.0, 4)
+        m, y = np.vstack([m, math.sqrt(REGULARISATION) * np.eye(4)]), np.concatenate([y, np.zeros(4)])
+        theta = bounded_solve(m.T @ m, m.T @ y, lo, hi)  # as the fit solves it: regularised
+        reference = lsq_linear(m, y, bounds=(lo, hi), tol=1e-12).x
+        assert np.all((lo <= theta) & (theta <= hi))
+        cost = np.sum((m @ theta - y) ** 2)
+        assert cost <= np.sum((m @ reference - y) ** 2) + 1e-9 * np.sum(y**2)
+        active += bool(np.any((theta == lo) | (theta == hi)))
+    assert active > 300
+
+
+def test_a_ground_grippier_than_the_plans_is_identified_with_its_own_peak_friction():
+    """Fig. 6's plan (snow, peak 0.19) driven open loop on dry asphalt (1.17): where the ground shows its
+    curve the identified peak is the true one within 5 %, not the plan's (the peak bound's fallback
+    to the plan's surface acts only on a peak the intervals have not shown)."""
+    problem, options = paper_problem("fig6")
+    lam = plan(problem, options, n_output=0).lam
+    reference = sample_plan(problem, lam, TS, tol=options.tol, options=options.simulation)
+    truth = true_model(problem.model, Mismatch(surface="asphalt_dry"))
+    loop = closed_loop(reference, open_loop.Controller(reference), truth, TrackingOptions())
+    identifier = Identifier(problem.model, TS, reference.options, 4, 1e-12, 8)
+    for k in range(1, loop.u.shape[0]):
+        estimate = identifier.update(Interval(loop.x[k - 1], loop.u[k - 1], loop.x[k]))
+    assert estimate.peak_friction == pytest.approx(SURFACES["asphalt_dry"].peak_friction, rel=0.05)
 
 
 def test_on_the_nominal_model_a_replan_from_a_state_on_the_reference_changes_nothing(fig3_reference):
@@ -143,6 +184,7 @@ def test_learning_is_the_first_registered_controller():
     "setting, key",
     [("controller.window=1", "controller.window"), ("controller.replan_delay=0", "controller.replan_delay"),
      ("controller.pose_gain=2", "controller.pose_gain"), ("controller.memory=1", "controller.memory"),
+     ("controller.peak_friction_max=0.1", "controller.peak_friction_max"),
      ("tracking.trials=0", "tracking.trials")],
 )  # fmt: skip
 def test_a_bad_learning_key_exits_2_with_its_name(setting, key, capsys):

@@ -162,7 +162,7 @@ def sample_plan(
     return SampledReference(problem, lam, hold, t, u, x, a, b, float(np.linalg.norm(e)), corrections, options)
 
 
-def hold_offset(reference) -> np.ndarray:
+def hold_offset(reference: SampledReference) -> np.ndarray:
     """(N, 2): the reference's held torques minus the interval means of its plan's u(t): what the
     hold adds so that the sampled motion meets the target.  nmpc's torque (the mean of its
     coefficients' u(t)) plus it is the reference's own torque where nmpc keeps the plan."""

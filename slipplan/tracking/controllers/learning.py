@@ -52,7 +52,7 @@ from slipplan.simulation.sampled import held_step, predict
 from slipplan.tracking import replan as replanning
 from slipplan.tracking.constraints import clear_enough, clearance, constraint_task, unknown_clearance
 from slipplan.tracking.controllers import nmpc
-from slipplan.tracking.identification import Identifier, Interval, learned_model
+from slipplan.tracking.identification import PEAK_FRICTION_MAX, Identifier, Interval, learned_model
 from slipplan.tracking.reference import hold_offset
 from slipplan.validation import Interval as Bound
 from slipplan.validation import check_fields
@@ -71,6 +71,7 @@ BOUNDS = {
     "min_horizon": Bound(0.0, 1e4),  # s: no re-plan with less time left
     "replan_max_iter": Bound(1, 1e4, integer=True),  # the robust planner's iterations
     "pose_gain": Bound(0.0, 1.0, lo_open=True),  # the pose filter's gain (1: the measured pose itself)
+    "peak_friction_max": Bound(0.5, 10.0),  # the refined curve's peak friction stays below it
 }
 
 
@@ -86,6 +87,7 @@ class Settings(nmpc.Settings):
     min_horizon: float = 0.5
     replan_max_iter: int = 30
     pose_gain: float = 0.1
+    peak_friction_max: float = PEAK_FRICTION_MAX
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -111,12 +113,10 @@ class Controller:
     def __init__(self, reference, settings: Settings = Settings()) -> None:
         self.reference, self.settings = reference, settings
         self.nominal = reference.problem.model
-        self.limit = self.nominal.robot.torque_limit
-        self.constraint = constraint_task(reference.problem.task)  # what re-plans and nmpc steps keep
+        self.limit, self.constraint = self.nominal.robot.torque_limit, constraint_task(reference.problem.task)
         self.ts, n = reference.sample_period, reference.n_samples
-        self.identifier = Identifier(
-            self.nominal, self.ts, reference.options, settings.window, settings.excitation, settings.memory
-        )
+        fits = (settings.window, settings.excitation, settings.memory, settings.peak_friction_max)
+        self.identifier = Identifier(self.nominal, self.ts, reference.options, *fits)
         self.inner, self.offset = nmpc.Controller(reference, _nmpc_settings(settings)), 0
         self.hold_offset = self.inner.torque_offset = hold_offset(reference)
         self.open_torques: np.ndarray | None = reference.u  # until identified: the plan, open loop
