@@ -130,3 +130,20 @@ def test_the_clearing_step_clears_the_obstacle_penalty_to_first_order_without_mo
     np.testing.assert_allclose(j1 @ d, 0.0, atol=1e-12)
     assert not clearing_step(0.0, row, null, step).any()  # nothing to clear
     assert not clearing_step(value, j1[0], null, step).any()  # 1J in the span of J1: no room
+
+
+@pytest.mark.parametrize(
+    ("experiment", "disc"), [("fig5", [0.92, 0.58, 0.25]), ("table3_1a", [1.06, -0.05, 0.25])]
+)
+def test_a_disc_put_on_another_paper_plans_path_is_kept_in_closed_loop_with_the_mass_10_percent_up(
+    experiment, disc
+):
+    """A placement off the examples (docs/tracking.md): planned around, then driven by the default."""
+    spec = paper_spec(experiment, "objective=obstacles", "planner.decay=[0.5,null]",
+                      f"scenario.obstacles=[{disc}]".replace(" ", ""))  # fmt: skip
+    lam = plan(spec.problem, spec.options, n_output=0).lam
+    reference = sample_plan(spec.problem, lam, TS, tol=spec.options.tol, options=spec.options.simulation)
+    truth = true_model(reference.problem.model, Mismatch(mass_factor=1.1))
+    loop = closed_loop(reference, learning.Controller(reference), truth, TrackingOptions())
+    assert clearance(loop.x[:, :2], reference.problem.task) >= 0.0
+    assert end_miss(loop, reference, truth) < 0.02
