@@ -256,8 +256,13 @@ def test_the_tracking_matrix_is_in_the_chunks_asked_for_and_at_most_one_per_cell
         (["snakemake", "--dryrun", "tracking"], True),
         (["snakemake", "--cores", "2", "-q", "tracking"], False),
         (["snakemake", "-j2", "--config", "sweep=ci"], False),
+        (["snakemake", "-nj2"], True),
+        (["snakemake", "--dag"], True),
+        (["snakemake", "--cores", "2", "--summary"], True),
+        (["snakemake", "--touch", "tracking"], True),
+        (["snakemake", "--cores", "2", "--rerun-incomplete"], False),
     ],
 )
-def test_a_dry_run_is_told_from_the_command_line_so_that_resume_deletes_nothing(argv, asked):
+def test_a_call_that_runs_no_job_is_told_from_the_command_line_so_that_resume_deletes_nothing(argv, asked):
     """Snakemake's workflow.dryrun is False while the Snakefile is parsed, also under -n."""
     assert resume.dry_run_asked(argv) is asked

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import socket
 from pathlib import Path
 
@@ -102,11 +103,24 @@ def outputs_of_missing_inputs(edges, produced, dry_run: bool = False) -> list[Pa
     return removed
 
 
+#: Snakemake's options for a call that runs no job: a dry run, the graphs, the summaries, the lint, the
+#: rule list, and --touch (which only marks outputs as new); the short ones may come in a cluster (-np).
+NO_JOB_LONG = ("--dry-run", "--dryrun", "--dag", "--rulegraph", "--filegraph", "--summary",
+               "--detailed-summary", "--lint", "--list-rules", "--list", "--touch")  # fmt: skip
+NO_JOB_SHORT = set("nSDlt")
+
+
 def dry_run_asked(argv: list[str]) -> bool:
-    """``-n``/``--dry-run``/``--dryrun`` (alone or in a cluster of short flags such as ``-np``) in the
-    command line: Snakemake's own ``workflow.dryrun`` is still False while the Snakefile is parsed."""
-    short = (a[1:] for a in argv[1:] if a.startswith("-") and not a.startswith("--") and a[1:].isalpha())
-    return any(a in ("--dry-run", "--dryrun") for a in argv[1:]) or any("n" in flags for flags in short)
+    """``argv`` asks Snakemake for a call that runs no job (:data:`NO_JOB_LONG`, or a short flag of
+    :data:`NO_JOB_SHORT` alone or in a cluster such as ``-np`` or ``-nj2``): Snakemake's own
+    ``workflow.dryrun`` is still False while the Snakefile is parsed, so resume would delete files."""
+    for arg in argv[1:]:
+        if arg.split("=")[0] in NO_JOB_LONG:
+            return True
+        flags = re.match(r"-([A-Za-z]+)", arg) if not arg.startswith("--") else None
+        if flags and NO_JOB_SHORT & set(flags.group(1)):
+            return True
+    return False
 
 
 def checked_files(plan, root: Path = Path(".")) -> list[str]:
