@@ -9,10 +9,10 @@ from slipplan.analysis.plannable import Memo, plannable_key, planning_run
 from slipplan.model.dynamics import output
 from slipplan.planning import plan
 from slipplan.planning.objectives import EnergyTask
-from slipplan.planning.obstacles import ObstacleTask
+from slipplan.planning.obstacles import ObstacleTask, penalty
 from slipplan.planning.stack import TaskStack
 from slipplan.planning.torque import TorqueLimitTask
-from slipplan.tracking.constraints import clearance, clearing_step, constraint_task, obstacle_row
+from slipplan.tracking.constraints import clearance, clearing_step, constraint_task
 from slipplan.tracking.controllers import CONTROLLERS, learning
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.options import TrackingOptions
@@ -86,11 +86,12 @@ def test_the_obstacle_row_on_predicted_samples_matches_central_finite_difference
     task = ObstacleTask([list(DISC), [1.0, 0.4, 0.2]], MARGIN)
     a, b = rng.normal(scale=0.2, size=(40, 2, 6)), np.linspace([2.0, -0.3], [3.0, -0.2], 40)
     lam = rng.normal(scale=0.3, size=6)
+    weights = np.full(40, TS)  # nmpc's: one sample period per predicted sample
 
     def value(lam):
-        return obstacle_row(np.einsum("nis,s->ni", a, lam) + b, a, task, TS)[0]
+        return penalty(np.einsum("nis,s->ni", a, lam) + b, a, task.obstacles, task.margin, weights)[0]
 
-    v, row = obstacle_row(np.einsum("nis,s->ni", a, lam) + b, a, task, TS)
+    v, row = penalty(np.einsum("nis,s->ni", a, lam) + b, a, task.obstacles, task.margin, weights)
     assert v > 0
     h = 1e-6
     fd = np.array([(value(lam + h * e) - value(lam - h * e)) / (2 * h) for e in np.eye(6)])

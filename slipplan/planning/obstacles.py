@@ -43,6 +43,18 @@ def checked_obstacles(obstacles) -> np.ndarray:
     return np.asarray(rows, dtype=float).reshape(-1, 3)
 
 
+def penalty(xy, j_xy, obstacles: np.ndarray, margin: float, weights: np.ndarray) -> tuple[float, np.ndarray]:
+    """(1K, 1J): sum_n w_n sum_k 1/2 (m' - d_k)_+^2 over the points ``xy`` (n, 2) with their
+    sensitivities ``j_xy`` = d(x, y)/dlambda (n, 2, s), and its exact row; ``weights`` w (n,) are a
+    quadrature's (the task's trapezoid, or nmpc's samples)."""
+    offset = xy[:, None, :] - obstacles[None, :, :2]
+    dist = np.maximum(np.linalg.norm(offset, axis=2), 1e-12)
+    deficit = np.maximum(margin + AIM_OFFSET - (dist - obstacles[None, :, 2]), 0.0)
+    value = float(weights @ (0.5 * deficit**2).sum(axis=1))
+    grad_xy = -(deficit[:, :, None] * offset / dist[:, :, None]).sum(axis=1)  # d integrand / d(x, y)
+    return value, np.einsum("n,ni,nis->s", weights, grad_xy, j_xy)
+
+
 class ObstacleTask:
     """1S_obs over the discs ``obstacles`` ((n, 3) rows x, y, r) with clearance ``margin`` [m]."""
 
@@ -57,15 +69,8 @@ class ObstacleTask:
     def value_and_jacobian(self, sim, basis, lam):
         if sim.sensitivities is None or sim.t.size != self.samples:
             raise ValueError(f"the obstacle task needs a simulation with samples={self.samples}")
-        xy = sim.x[:, :2]
-        offset = xy[:, None, :] - self.obstacles[None, :, :2]
-        dist = np.maximum(np.linalg.norm(offset, axis=2), 1e-12)
-        deficit = np.maximum(self.margin + AIM_OFFSET - (dist - self.obstacles[None, :, 2]), 0.0)
         weights = _trapezoid_weights(sim.t)
-        value = float(weights @ (0.5 * deficit**2).sum(axis=1))
-        grad_xy = -(deficit[:, :, None] * offset / dist[:, :, None]).sum(axis=1)  # d integrand / d(x, y)
-        row = np.einsum("n,ni,nis->s", weights, grad_xy, sim.sensitivities[:, :2, :])
-        return value, row
+        return penalty(sim.x[:, :2], sim.sensitivities[:, :2, :], self.obstacles, self.margin, weights)
 
     def check(self, sim, basis, lam) -> Check:
         """The smallest clearance over the integrator's steps and the samples against the margin."""

@@ -5,7 +5,7 @@ its discs in closed loop too.  :func:`constraint_task` is the part of the plan's
 carries (its constraint tasks, obstacles and torque limit, without energy or slip: a re-plan is
 about reaching the target); :func:`clearance` is the smallest d_k(t) - margin over a path's
 samples, the tracking table's ``min_clearance`` (>= 0: the margin kept; NaN: the plan has no disc);
-:func:`obstacle_row` is the obstacle task's value and row on a predicted path, what an nmpc step
+:func:`clearing_step` is the obstacle task's step that an nmpc step
 (:mod:`slipplan.tracking.controllers.nmpc`) takes in the null space of its terminal task.
 """
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from slipplan.planning.objectives import constraint_tasks
-from slipplan.planning.obstacles import AIM_OFFSET, ObstacleTask, clearances
+from slipplan.planning.obstacles import ObstacleTask, clearances
 from slipplan.planning.stack import DEPENDENT, TaskStack
 
 
@@ -56,17 +56,6 @@ def clear_enough(value: float, before: float = np.inf) -> bool:
 def keeps_clear(xy: np.ndarray, task) -> bool:
     """The points ``xy`` keep the margin of ``task``'s discs (True without discs)."""
     return clear_enough(clearance(xy, task))
-
-
-def obstacle_row(xy: np.ndarray, j_xy: np.ndarray, task: ObstacleTask, dt: float) -> tuple[float, np.ndarray]:
-    """(1K, 1J) of the obstacle task on the predicted samples ``xy`` (n, 2) with their sensitivities
-    ``j_xy`` = d(x, y)/dlambda (n, 2, s), samples ``dt`` apart: the sum form of
-    :class:`slipplan.planning.obstacles.ObstacleTask` (1K = dt sum 1/2 (m' - d_k)_+^2, its exact row)."""
-    offset = xy[:, None, :] - task.obstacles[None, :, :2]
-    dist = np.maximum(np.linalg.norm(offset, axis=2), 1e-12)
-    deficit = np.maximum(task.margin + AIM_OFFSET - (dist - task.obstacles[None, :, 2]), 0.0)
-    grad_xy = -(deficit[:, :, None] * offset / dist[:, :, None]).sum(axis=1)  # (n, 2)
-    return float(dt * (0.5 * deficit**2).sum()), dt * np.einsum("ni,nis->s", grad_xy, j_xy)
 
 
 def clearing_step(value: float, row: np.ndarray, null: np.ndarray, step: np.ndarray) -> np.ndarray:

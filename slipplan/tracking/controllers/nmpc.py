@@ -18,9 +18,9 @@ A plan with discs (the obstacle task, :mod:`slipplan.planning.obstacles`) keeps 
 predicted samples come within the margin (plus the task's aim offset), the step adds the obstacle
 task's, in the null space of the terminal task, d3 = -N1 1J^T (1K + 1J d) / (1J N1 1J^T), with the task's
 value and row on the predicted samples after the measured one
-(:func:`slipplan.tracking.constraints.obstacle_row`), 1K taken after the terminal step: to first
-order it clears the deficit without moving y(T).  It is shortened where it would take the torques
-past the limit (below).
+(:func:`slipplan.planning.obstacles.penalty`, weighted by the sample period), 1K taken after the
+terminal step: to first order it clears the deficit without moving y(T).  It is shortened where it
+would take the torques past the limit (below).
 
 Its steps keep the nominal robot's torque limit (``robot.torque_limit``): a step whose held torques
 over the remaining samples would pass it is the same least-squares step with the limit as linear
@@ -49,8 +49,9 @@ import numpy as np
 
 from slipplan.model.dynamics import output_matrix
 from slipplan.model.params import with_friction_and_mass
+from slipplan.planning.obstacles import penalty
 from slipplan.simulation.sampled import held_step, predict
-from slipplan.tracking.constraints import clearing_step, obstacle_row, obstacle_task
+from slipplan.tracking.constraints import clearing_step, obstacle_task
 from slipplan.tracking.limits import held_rows, limited_step, limited_tail_step, past_limit, within_limit
 from slipplan.tracking.reference import SampledReference, endpoint_jacobian
 from slipplan.validation import LIMITS, Interval, check_fields, require
@@ -230,8 +231,8 @@ class Controller:
         """The obstacle task's step in the null space of the terminal task, to first order clearing
         what remains of 1K after ``step`` (module docstring); the predicted samples after the
         measured one (the step cannot move that one)."""
-        ts = self.reference.sample_period
-        value, row = obstacle_row(pred.x[1:, :2], pred.J[1:, :2, :], self.obstacles, ts)
+        discs, weights = self.obstacles, np.full(len(pred.x) - 1, self.reference.sample_period)
+        value, row = penalty(pred.x[1:, :2], pred.J[1:, :2, :], discs.obstacles, discs.margin, weights)
         null = np.eye(j1.shape[1]) - damped_pinv(j1, self.settings.damping) @ j1
         return clearing_step(value, row, null, step)
 
