@@ -1,14 +1,12 @@
 """Radau IIA (:func:`scipy.integrate.solve_ivp`); on a dense grid it locates the switches by events.
 
 A Python call per right-hand side; the step and time budgets are checked at every call.
-Its LU factorisations run on one BLAS thread: OpenBLAS splits a factorisation of this size
-between threads, and the rounding with it, so without the limit the last bits of a result would
-depend on the machine's thread count.
+Its LU factorisations run on one BLAS thread (:mod:`slipplan.simulation.blas`), so that the last
+bits of a result do not depend on the machine's thread count.
 """
 
 from __future__ import annotations
 
-import functools
 import time
 
 import numpy as np
@@ -16,6 +14,7 @@ from scipy.integrate import solve_ivp
 
 from slipplan.model.dynamics import N_STATE, switching_function
 from slipplan.simulation.augmented import augmented_jacobian_dense, augmented_rhs
+from slipplan.simulation.blas import one_thread
 from slipplan.simulation.integrators.base import MODES, Attempt, BudgetExceeded, SimulationStatus, System
 
 LOCATES_SWITCHES = True  # integrate_with_switches: solve_ivp's event location at every step
@@ -32,6 +31,7 @@ def integrate_with_switches(system: System, z0: np.ndarray, t_out: np.ndarray) -
     return _solve(system, z0, t_out, events=True)
 
 
+@one_thread  # its LU: the same bits at any thread count
 def _solve(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool) -> Attempt:
     calls = [0]
     max_calls = 10 * system.max_steps
@@ -48,19 +48,18 @@ def _solve(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool) -> A
         return dz
 
     try:
-        with _blas().limit(limits=1, user_api="blas"):
-            sol = solve_ivp(
-                rhs,
-                (t_out[0], t_out[-1]),
-                z0,
-                method="Radau",
-                t_eval=t_out,
-                args=system.args,
-                rtol=system.rtol,
-                atol=system.atol,
-                jac=augmented_jacobian_dense,
-                events=_switch_events(system.p) if events else None,
-            )
+        sol = solve_ivp(
+            rhs,
+            (t_out[0], t_out[-1]),
+            z0,
+            method="Radau",
+            t_eval=t_out,
+            args=system.args,
+            rtol=system.rtol,
+            atol=system.atol,
+            jac=augmented_jacobian_dense,
+            events=_switch_events(system.p) if events else None,
+        )
     except BudgetExceeded as stop:
         return Attempt(t_out[:1], z0[None, :], stop.status, f"Radau: {stop.status.value}")
     except ValueError as err:  # scipy's LU of a non-finite Jacobian
@@ -76,14 +75,6 @@ def _solve(system: System, z0: np.ndarray, t_out: np.ndarray, events: bool) -> A
         t, z, switches = _merge_events(sol)
         return Attempt(t, z, SimulationStatus.success, f"Radau: {sol.message}", stats, switches)
     return Attempt(sol.t, sol.y.T, SimulationStatus.success, f"Radau: {sol.message}", stats)
-
-
-@functools.cache
-def _blas():
-    """The process's BLAS libraries, found once (threadpoolctl), to run the LU on one thread."""
-    from threadpoolctl import ThreadpoolController
-
-    return ThreadpoolController()
 
 
 def _switch_events(p):
