@@ -9,8 +9,13 @@ import pytest
 from slipplan.model.dynamics import output
 from slipplan.model.surfaces import SURFACES
 from slipplan.planning import plan
+from slipplan.planning.objectives import EnergyTask
+from slipplan.planning.obstacles import ObstacleTask
 from slipplan.planning.problem import PlannerOptions
+from slipplan.planning.stack import TaskStack
+from slipplan.planning.torque import TorqueLimitTask
 from slipplan.tracking import replan as replanning
+from slipplan.tracking.constraints import with_torque_limit
 from slipplan.tracking.controllers import CONTROLLERS, learning, open_loop
 from slipplan.tracking.fit import REGULARISATION, bounded_solve
 from slipplan.tracking.identification import Identifier, Interval
@@ -108,6 +113,20 @@ def test_on_the_nominal_model_a_replan_from_a_state_on_the_reference_changes_not
                                     3.0, k, k + 2, TS, ref.hold)  # fmt: skip
     assert error < 1e-4
     assert new is None and record.status == "kept" and not record.accepted
+
+
+def test_a_replans_torque_limit_task_goes_below_the_plans_constraint_tasks_or_tightens_their_own():
+    discs = ObstacleTask([[2.5, -0.6, 0.3]], 0.05)
+    assert with_torque_limit(None, 0.7).limit == 0.7
+    stacked = with_torque_limit(discs, 0.7)
+    assert [t.name for t in stacked.tasks] == ["obstacles", "torque_limit"]
+    assert stacked.decays == [discs.decay, TorqueLimitTask.decay] and stacked.tasks[1].limit == 0.7
+    assert with_torque_limit(stacked, 0.9) is stacked  # its own bound keeps 0.9 already
+    tighter = with_torque_limit(stacked, 0.5)
+    assert [t.name for t in tighter.tasks] == ["obstacles", "torque_limit"] and tighter.tasks[1].limit == 0.5
+    with_energy = TaskStack([discs, EnergyTask((1.0, 1.0))], [1.0, 0.01])  # a plan's: energy is not carried
+    carried = with_torque_limit(with_energy, 0.7)
+    assert [t.name for t in carried.tasks] == ["obstacles", "torque_limit"]
 
 
 @pytest.mark.parametrize("delay", [1, 3])

@@ -59,13 +59,23 @@ def test_the_nominal_cell_is_plannable_and_a_target_out_of_reach_is_not():
     assert not ice["plannable"] and ice["plannable_status"] == "infeasible" and ice["plannable_error"] > 4
 
 
+def weak(spec, limit: float):
+    """``spec``'s problem on a robot whose motors give ``limit`` N m."""
+    robot = dataclasses.replace(PIONEER_2DX, torque_limit=limit)
+    return dataclasses.replace(spec.problem, model=dataclasses.replace(spec.problem.model, robot=robot))
+
+
 def test_a_plan_that_needs_more_torque_than_the_motors_give_is_not_plannable():
-    spec, _, _ = stored("fig3")  # the robust plan peaks at ~0.75 N m
-    weak = dataclasses.replace(spec.problem.model, robot=dataclasses.replace(PIONEER_2DX, torque_limit=0.5))
-    problem = dataclasses.replace(spec.problem, model=weak)
-    columns = Memo().columns(problem, spec.options, Mismatch())
-    assert columns["plannable_status"] == "converged" and columns["plannable_peak_torque"] > 0.5
-    assert not columns["plannable"]
+    spec, _, _ = stored("fig3")  # the robust plan peaks at ~0.75 N m; in this basis none below 0.62
+    columns = Memo().columns(weak(spec, 0.5), spec.options, Mismatch())
+    assert columns["plannable_peak_torque"] > 0.5 and not columns["plannable"]
+
+
+def test_a_robust_run_past_the_limit_is_run_again_within_it_with_the_torque_limit_task(counted):
+    spec, _, _ = stored("fig3")  # 0.75 N m without the task, 0.62 N m the least in its basis
+    columns = Memo().columns(weak(spec, 0.7), spec.options, Mismatch())
+    assert columns["plannable"] and columns["plannable_peak_torque"] <= 0.7
+    assert len(counted) == 2 and [t.name for t in [counted[1].task]] == ["torque_limit"]
 
 
 def test_the_disk_cache_is_read_not_planned_again_and_a_damaged_entry_is_planned_again(tmp_path, counted):

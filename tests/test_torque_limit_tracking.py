@@ -79,3 +79,12 @@ def test_nmpc_never_asks_for_more_than_the_torque_limit_where_its_terminal_steps
     loop = closed_loop(reference, module.Controller(reference, module.Settings()), truth, TrackingOptions())
     assert not loop.saturated.any()
     assert 0.999 * LIMIT <= np.max(np.abs(loop.u)) <= LIMIT  # the bounded step ran: it plans to the limit
+
+
+def test_where_the_discs_clearances_and_the_limit_cannot_both_hold_the_step_keeps_the_limit():
+    j1, e1, mu, lam, rows = problem(5)
+    offset = np.zeros(rows.shape[0])
+    impossible = (np.ones((1, 10)), np.array([1e6]))  # a clearance no step within the bounds reaches
+    d = limited_step(j1, e1, mu, lam, rows, offset, LIMIT / 4, floor=impossible)
+    np.testing.assert_array_equal(d, limited_step(j1, e1, mu, lam, rows, offset, LIMIT / 4))
+    assert np.max(np.abs(rows @ (lam + d))) <= LIMIT / 4 * (1 + 1e-9)

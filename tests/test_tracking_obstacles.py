@@ -14,7 +14,8 @@ from slipplan.planning.stack import TaskStack
 from slipplan.planning.torque import TorqueLimitTask
 from slipplan.tracking.constraints import clearance, clearing_step, constraint_task
 from slipplan.tracking.controllers import CONTROLLERS, learning
-from slipplan.tracking.loop import closed_loop
+from slipplan.tracking.limits import clearance_rows
+from slipplan.tracking.loop import closed_loop, limited_problem
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.reference import sample_plan
 from slipplan.tracking.truth import Mismatch, true_model
@@ -79,6 +80,33 @@ def test_adaptive_nmpcs_steps_keep_the_obstacle_park_margin_on_another_surface()
     module = CONTROLLERS["adaptive_nmpc"]
     loop = closed_loop(reference, module.Controller(reference, module.Settings()), truth, TrackingOptions())
     assert margin_kept(loop) >= 0.0
+
+
+@pytest.mark.parametrize("name", ["nmpc", "adaptive_nmpc"])
+def test_under_a_torque_limit_below_the_plans_peak_nmpcs_steps_keep_the_margin_and_are_never_clipped(name):
+    """obstacle_park's plan peaks at 0.72 N m: at 0.7 N m with the mass 10 % up the obstacle step
+    alone would pass the limit, and the bounded step keeps the discs' clearances as constraints
+    (without them nmpc ended 0.16 m inside the margin, adaptive_nmpc 0.28 m)."""
+    spec, _ = park()
+    problem = limited_problem(spec.problem, TrackingOptions(torque_limit=0.7))
+    lam = plan(spec.problem, spec.options, n_output=0).lam
+    reference = sample_plan(problem, lam, TS, tol=spec.options.tol, options=spec.options.simulation)
+    truth = true_model(reference.problem.model, Mismatch(mass_factor=1.1))
+    module = CONTROLLERS[name]
+    loop = closed_loop(reference, module.Controller(reference, module.Settings()), truth, TrackingOptions())
+    assert loop.torque_limit == 0.7 and not loop.saturated.any()
+    assert margin_kept(loop) >= 0.0 and end_miss(loop, reference, truth) < 0.025
+
+
+def test_the_clearance_rows_are_the_linearised_clearances_of_the_points_near_a_disc():
+    rng = np.random.default_rng(3)
+    xy = np.array([[2.5, -0.2], [2.9, -0.6], [5.0, 5.0]])  # 0.1 m and 0.1 m from the disc; far
+    j_xy, d = rng.normal(size=(3, 2, 4)), 1e-6 * rng.normal(size=4)
+    g, b = clearance_rows(xy, j_xy, np.array([DISC]), MARGIN + 0.01)
+    assert g.shape == (2, 4) and np.allclose(b, MARGIN + 0.01 - 0.1)
+    moved = xy[:2] + np.einsum("nis,s->ni", j_xy[:2], d)
+    exact = np.hypot(moved[:, 0] - DISC[0], moved[:, 1] - DISC[1]) - DISC[2]
+    np.testing.assert_allclose(g @ d, exact - 0.1, rtol=1e-4, atol=1e-12)
 
 
 def test_the_obstacle_row_on_predicted_samples_matches_central_finite_differences():

@@ -6,8 +6,9 @@ with the stored plan's planner options and no secondary task but the plan's cons
 discs: :func:`slipplan.tracking.constraints.constraint_task`), on the true model
 (:func:`slipplan.tracking.truth.true_model`), from the plan's start to its target in its horizon and
 basis, started at the problem's lambda0, converges, and its verified trajectory's torques stay
-within the robot's ``torque_limit``.  Then a plan that gets there with the motors the robot has
-exists, which no controller is asked to beat.
+within the robot's ``torque_limit``; a run that converges past the limit is run again with the
+limit as a torque-limit task (:func:`slipplan.tracking.replan.limited_run`).  Then a
+plan that gets there with the motors the robot has exists, which no controller is asked to beat.
 
 The start is the problem's lambda0 (the paper's), not the stored plan: on the paper's 192 cells
 both starts converge on the same 180, but from a plan of a secondary task (Table 3's 2(a) slip plan)
@@ -33,6 +34,7 @@ from slipplan.planning.objectives import constraint_tasks
 from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions, PlanningProblem
 from slipplan.tracking.constraints import constraint_task
+from slipplan.tracking.replan import limited_run
 from slipplan.tracking.truth import Mismatch, true_model
 
 METHOD = "robust"
@@ -116,14 +118,22 @@ class Memo:
     def columns(self, problem: PlanningProblem, options: PlannerOptions, mismatch: Mismatch) -> dict:
         """The ``plannable`` columns of cell ``mismatch`` of a plan of ``problem`` made with ``options``."""
         run, robust = planning_run(problem, options, mismatch)
+        limit = run.model.robot.torque_limit
+        outcome, again = self.outcome(run, robust), limited_run(run, robust, limit)
+        past = outcome["plannable_status"] == "converged" and outcome["plannable_peak_torque"] > limit
+        if past and again is not None:  # again, within the limit
+            outcome = self.outcome(*again)
+        return {"plannable": is_plannable(outcome, limit), **{f: outcome[f] for f in FIELDS}}
+
+    def outcome(self, run: PlanningProblem, robust: PlannerOptions) -> dict:
+        """:func:`plan_outcome` of (``run``, ``robust``), from the store or planned and put there."""
         key = plannable_key(run, robust)
         outcome = self.store.get(key)
         if outcome is None or any(f not in outcome for f in FIELDS):
             outcome = plan_outcome(run, robust)
             self.planned += 1
             self.store.put(key, outcome)
-        limit = run.model.robot.torque_limit
-        return {"plannable": is_plannable(outcome, limit), **{f: outcome[f] for f in FIELDS}}
+        return outcome
 
 
 class _Dict:

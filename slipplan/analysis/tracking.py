@@ -29,7 +29,7 @@ from slipplan.planning.problem import PlannerOptions
 from slipplan.planning.reachability import max_acceleration, out_of_reach
 from slipplan.tracking.constraints import clearance
 from slipplan.tracking.controllers import CONTROLLERS
-from slipplan.tracking.loop import closed_loop
+from slipplan.tracking.loop import closed_loop, limited_problem
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.plant import PlantChoice, make_plant
 from slipplan.tracking.reference import SampledReference, held_error, sample_plan
@@ -175,8 +175,9 @@ def track_plan(
     plannability once; ``physics``: the plant every cell is driven on.
     """
     memo = Memo() if memo is None else memo
+    problem = limited_problem(spec.problem, options)
     reference = sample_plan(
-        spec.problem,
+        problem,
         lam,
         options.sample_period,
         options.hold,
@@ -197,7 +198,7 @@ def track_plan(
         (m, o) for m in mismatches(matrix, summary["surface"]) for o in noise_options(matrix, options)
     ]
     for mismatch, opts in grid:
-        plannable = memo.columns(spec.problem, spec.options, mismatch)
+        plannable = memo.columns(problem, spec.options, mismatch)
         cell, loops = cell_rows(reference, mismatch, opts, factories, plannable, physics)
         for row, (name, trial_reference, loop, controller) in zip(cell, loops, strict=True):
             row.update(plan_cols)

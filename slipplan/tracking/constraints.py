@@ -3,7 +3,8 @@
 A plan made with the obstacle task (``objective=obstacles``, or a stack holding it: Eq. 23) keeps
 its discs in closed loop too.  :func:`constraint_task` is the part of the plan's task a re-plan
 carries (its constraint tasks, obstacles and torque limit, without energy or slip: a re-plan is
-about reaching the target); :func:`clearance` is the smallest d_k(t) - margin over a path's
+about reaching the target), and :func:`with_torque_limit` adds the limit in force to them;
+:func:`clearance` is the smallest d_k(t) - margin over a path's
 samples, the tracking table's ``min_clearance`` (>= 0: the margin kept; NaN: the plan has no disc);
 :func:`clearing_step` is the obstacle task's step that an nmpc step
 (:mod:`slipplan.tracking.controllers.nmpc`) takes in the null space of its terminal task.
@@ -14,8 +15,9 @@ from __future__ import annotations
 import numpy as np
 
 from slipplan.planning.objectives import constraint_tasks
-from slipplan.planning.obstacles import ObstacleTask, clearances
+from slipplan.planning.obstacles import clearances, obstacle_task
 from slipplan.planning.stack import DEPENDENT, TaskStack
+from slipplan.planning.torque import TorqueLimitTask
 
 
 def constraint_task(task):
@@ -28,10 +30,20 @@ def constraint_task(task):
     return TaskStack(kept, [rates[id(t)] for t in kept])
 
 
-def obstacle_task(task) -> ObstacleTask | None:
-    """The obstacle task of ``task`` (a task, a stack or None), if it has one with at least one disc."""
-    found = next((t for t in constraint_tasks(task) if isinstance(t, ObstacleTask)), None)
-    return found if found is not None and len(found.obstacles) else None
+def with_torque_limit(task, limit: float):
+    """The constraint tasks of ``task`` (None, one task or a stack) with |u_i| <= ``limit`` as a
+    :class:`~slipplan.planning.torque.TorqueLimitTask` below them, or the tightened bound of the one
+    they have; ``task`` itself where they already keep ``limit``."""
+    kept = constraint_task(task)
+    members = constraint_tasks(kept)
+    own = [t for t in members if isinstance(t, TorqueLimitTask)]
+    if own and all(t.limit <= limit for t in own):
+        return task
+    rates = list(getattr(kept, "decays", [kept.decay] if kept is not None else []))
+    tasks = [TorqueLimitTask(min(t.limit, limit)) if isinstance(t, TorqueLimitTask) else t for t in members]
+    if not own:
+        tasks, rates = [*tasks, TorqueLimitTask(limit)], [*rates, TorqueLimitTask.decay]
+    return tasks[0] if len(tasks) == 1 else TaskStack(tasks, rates)
 
 
 def clearance(xy: np.ndarray, task) -> float:

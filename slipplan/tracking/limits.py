@@ -7,9 +7,10 @@ Where the held torques it leads to, u_i,k = H_k (lambda + d)_i + o_i,k over the 
 step is that least-squares problem with the linear inequalities |u_i,k| <= L (1 - AIM_SHARE)
 instead (:func:`limited_step`, a convex QP solved by SLSQP).  Over the held tail the decision
 variables are the held torques themselves, bounded directly (:func:`limited_tail_step`, bounded
-least squares).  A lower task's step added to it (the discs' clearing step) is halved until the
-torques keep the limit (:func:`within_limit`).  Either way the controller asks for torques the
-motors have, and the loop's clip (:func:`slipplan.tracking.loop.closed_loop`) is a last resort.
+least squares).  Where the discs' clearing step would pass the limit, the QP also keeps the
+discs' clearances at the predicted samples near them, linearised (:func:`clearance_rows`).  Either
+way the controller asks for torques the motors have, and the loop's clip
+(:func:`slipplan.tracking.loop.closed_loop`) is a last resort.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from scipy.optimize import lsq_linear, minimize
 
 AIM_SHARE = 1e-6  # the bound sits this share inside the limit, so that no rounding reaches the clip
 QP_MAX_ITER = 100
-HALVINGS = 10  # a lower task's step is halved at most this often to keep the limit (else dropped)
+CLEARANCE_BAND = 0.1  # m: the predicted samples this close to a disc's aim are kept as constraints
 
 
 def held_rows(hold: np.ndarray) -> np.ndarray:
@@ -35,20 +36,10 @@ def past_limit(hold: np.ndarray, offset: np.ndarray, lam: np.ndarray, limit: flo
     return bool(np.max(np.abs(u)) > limit) if u.size else False
 
 
-def within_limit(hold, offset, lam, extra: np.ndarray, limit: float) -> np.ndarray:
-    """``extra`` halved until lam + extra keeps ``limit`` (:func:`past_limit`) wherever lam does
-    (none of it after HALVINGS halvings); unchanged where lam itself is past the limit."""
-    if past_limit(hold, offset, lam, limit):
-        return extra
-    for _ in range(HALVINGS):
-        if not past_limit(hold, offset, lam + extra, limit):
-            return extra
-        extra = 0.5 * extra
-    return np.zeros_like(extra)
-
-
-def limited_step(j1, e1, mu: float, lam, rows, offset, limit: float) -> np.ndarray:
-    """argmin |j1 d + e1|^2 + mu |d|^2 subject to |rows (lam + d) + offset| <= limit (1 - AIM_SHARE).
+def limited_step(j1, e1, mu: float, lam, rows, offset, limit: float, floor=None) -> np.ndarray:
+    """argmin |j1 d + e1|^2 + mu |d|^2 subject to |rows (lam + d) + offset| <= limit (1 - AIM_SHARE)
+    and, with ``floor`` = (G, b), G d >= b (the discs' linearised clearances, :func:`clearance_rows`;
+    where SLSQP finds no point that keeps both, the step without them).
 
     ``rows`` as :func:`held_rows`; ``offset`` (2 m,) the torque the caller adds to each.  Where the
     bounds cannot all hold at lam + d for any d (lam already past them and SLSQP finds no feasible
@@ -63,15 +54,33 @@ def limited_step(j1, e1, mu: float, lam, rows, offset, limit: float) -> np.ndarr
         u = base + rows @ d
         return np.concatenate([bound - u, bound + u])
 
+    constraints = [{"type": "ineq", "fun": slack, "jac": lambda d: np.vstack([-rows, rows])}]
+    if floor is not None and len(floor[1]):
+        constraints.append(
+            {"type": "ineq", "fun": lambda d: floor[0] @ d - floor[1], "jac": lambda d: floor[0]}
+        )
     solved = minimize(
         lambda d: 0.5 * d @ h @ d + g @ d,
         np.zeros(n),
         jac=lambda d: h @ d + g,
-        constraints=[{"type": "ineq", "fun": slack, "jac": lambda d: np.vstack([-rows, rows])}],
+        constraints=constraints,
         method="SLSQP",
         options={"maxiter": QP_MAX_ITER, "ftol": 1e-15},
     )
+    if floor is not None and not solved.success:  # the clearances and the bounds cannot all hold
+        return limited_step(j1, e1, mu, lam, rows, offset, limit)
     return solved.x if np.all(np.isfinite(solved.x)) else np.zeros(n)  # no step rather than a NaN one
+
+
+def clearance_rows(xy, j_xy, obstacles: np.ndarray, aim: float, band: float = CLEARANCE_BAND):
+    """(G, b): the rows G d >= b of d_k(t_i) + n_ik^T J_xy(t_i) d >= ``aim`` (the clearance kept, to first
+    order) at every point ``xy`` (n, 2), sensitivity ``j_xy`` (n, 2, s), within ``band`` of it."""
+    offset = xy[:, None, :] - obstacles[None, :, :2]
+    dist = np.maximum(np.linalg.norm(offset, axis=2), 1e-12)
+    clear = dist - obstacles[None, :, 2]
+    i, k = np.nonzero(clear < aim + band)
+    normals = offset[i, k] / dist[i, k, None]  # (m, 2)
+    return np.einsum("mi,mis->ms", normals, j_xy[i]), aim - clear[i, k]
 
 
 def limited_tail_step(g, e1, mu: float, held: np.ndarray, limit: float) -> np.ndarray:

@@ -13,6 +13,7 @@ applied torque is stored, so the run can be replayed open loop.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 import time
@@ -22,7 +23,9 @@ import numpy as np
 
 from slipplan.model.dynamics import N_STATE
 from slipplan.model.params import P_HALF_AXLE, SlipModel
+from slipplan.planning.problem import PlanningProblem
 from slipplan.simulation.augmented import INTEGRAL_NAMES
+from slipplan.simulation.blas import one_thread
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.plant import Plant, as_plant
 from slipplan.tracking.reference import SampledReference
@@ -70,6 +73,20 @@ def torque_limit(reference: SampledReference, options: TrackingOptions) -> float
     return limit if options.torque_limit is None else min(limit, options.torque_limit)
 
 
+def limited_problem(problem: PlanningProblem, options: TrackingOptions) -> PlanningProblem:
+    """``problem`` with its robot's ``torque_limit`` lowered to ``options.torque_limit`` where that is
+    smaller (else ``problem`` itself): the reference sampled from it gives every controller's steps,
+    re-plans and plannability the limit the loop applies (:func:`torque_limit`)."""
+    robot = problem.model.robot
+    if options.torque_limit is None or options.torque_limit >= robot.torque_limit:
+        return problem
+    model = dataclasses.replace(
+        problem.model, robot=dataclasses.replace(robot, torque_limit=options.torque_limit)
+    )
+    return dataclasses.replace(problem, model=model)
+
+
+@one_thread  # the same numbers at any BLAS thread count (slipplan.simulation.blas)
 def closed_loop(
     reference: SampledReference, controller, plant: SlipModel | Plant, options: TrackingOptions
 ) -> ClosedLoop:

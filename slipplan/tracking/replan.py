@@ -27,10 +27,14 @@ from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions, PlanningProblem
 from slipplan.simulation.options import IntegratorOptions
 from slipplan.simulation.sampled import held_step
-from slipplan.tracking.constraints import clear_enough, clearance
+from slipplan.tracking.constraints import clear_enough, clearance, with_torque_limit
 from slipplan.tracking.reference import sample_plan
 
 PROJECTION_POINTS = 200  # the dense grid of the warm start's least squares
+#: robust's trust radius under a torque-limit task (as conf/experiment/obstacle_park.yaml's under its
+#: disc): with the default 1.0 its steps overshoot the penalty, and on Fig. 3's problem at 0.7 N m it
+#: ends at its iteration budget where with 0.3 it converges within the limit.
+LIMITED_TRUST_RADIUS = 0.3
 
 
 @dataclass(frozen=True)
@@ -109,14 +113,31 @@ def replan(problem: PlanningProblem, current: tuple[float, float], options: Plan
     from ``problem.x0`` on the learned model.  If it meets the target within tol and keeps the
     margin of ``problem.task``'s discs it is kept.  Otherwise the new plan is the robust planner's on
     ``problem``, brought to the sample grid with ``hold``
-    (:func:`slipplan.tracking.reference.sample_plan`); it is accepted only if its held torques end
-    closer to the target than the current plan's, stay within ``torque_limit`` and keep the margin
-    at every sample (or, where the current plan enters it, enter it no deeper)."""
+    (:func:`slipplan.tracking.reference.sample_plan`); where its torques pass ``torque_limit``, it
+    is planned again with the limit as a torque-limit task below the plan's constraint tasks
+    (:func:`limited_run`).  It is accepted only if its held torques end
+    closer to the target than the current plan's, stay within ``torque_limit`` and keep the margin at
+    every sample (or, where the current plan enters it, enter it no deeper)."""
     current_error, current_clear = current
     if current_error < options.tol and clear_enough(current_clear):
         peak = peak_torque(problem.basis, problem.lambda0)
         return None, Replan(sample, effective, "kept", 0, current_error, current_error, peak, 0.0, False)
     start = time.perf_counter()
+    result, status, reference, error, peak = robust_reference(problem, options, ts, hold)
+    again = limited_run(problem, options, torque_limit)
+    if peak > torque_limit and again is not None:
+        result, status, reference, error, peak = robust_reference(*again, ts, hold)
+    wall = time.perf_counter() - start
+    clear = reference is not None and clear_enough(clearance(reference.x[:, :2], problem.task), current_clear)
+    accepted = bool(error < current_error and peak <= torque_limit and clear)
+    status = status if accepted or status == "reference_failure" else f"rejected ({status})"
+    record = Replan(sample, effective, status, result.iterations, error, current_error, peak, wall, accepted)
+    return (reference if accepted else None), record
+
+
+def robust_reference(problem: PlanningProblem, options: PlannerOptions, ts: float, hold: str):
+    """(the robust planner's result on ``problem``, its status, its sampled reference or None, that
+    reference's terminal error (inf without one), its peak torque (NaN without one))."""
     result = plan(problem, dataclasses.replace(options, method="robust"), n_output=0)
     status, reference, error = result.status.name, None, np.inf
     if result.iterations and np.all(np.isfinite(result.lam)):  # 0: out of reach by the friction bound
@@ -127,12 +148,19 @@ def replan(problem: PlanningProblem, current: tuple[float, float], options: Plan
             error = reference.terminal_error
         except RuntimeError:  # its sampled reference failed on the learned model
             status = "reference_failure"
-    wall = time.perf_counter() - start
     peak = peak_torque(problem.basis, result.lam) if reference is not None else np.nan
     if reference is not None and reference.u.size:
         peak = max(peak, float(np.max(np.abs(reference.u))))
-    clear = reference is not None and clear_enough(clearance(reference.x[:, :2], problem.task), current_clear)
-    accepted = bool(error < current_error and peak <= torque_limit and clear)
-    status = status if accepted or status == "reference_failure" else f"rejected ({status})"
-    record = Replan(sample, effective, status, result.iterations, error, current_error, peak, wall, accepted)
-    return (reference if accepted else None), record
+    return result, status, reference, error, peak
+
+
+def limited_run(problem: PlanningProblem, options: PlannerOptions, limit: float):
+    """(problem, options) of a run planned again within ``limit``: the problem with
+    :func:`with_torque_limit`'s task, gamma1 the tasks' own and robust's trust radius at most
+    :data:`LIMITED_TRUST_RADIUS`; None where the problem's constraint tasks already keep ``limit``."""
+    task = with_torque_limit(problem.task, limit)
+    if task is problem.task:
+        return None
+    radius = min(options.trust_radius, LIMITED_TRUST_RADIUS)
+    limited = dataclasses.replace(options, decay=(options.decay[0], None), trust_radius=radius)
+    return dataclasses.replace(problem, task=task), limited

@@ -7,6 +7,7 @@ x0 to the target in the plan's basis with the plan's constraint tasks (its discs
 :mod:`slipplan.tracking.constraints`), warm-started from trial j's plan, brought to the sample grid
 with the same hold.  A controller that learns within a trial (``learning``) starts trial j+1 with
 the identified model as its nominal one.
+A re-plan past the torque limit is planned again with the limit as a torque-limit task.
 If the re-plan does not converge within the torque limit, it is tried again from the task's own
 lambda0, and if that fails too, trial j+1 drives trial j's plan again.
 From trial 3 on, the re-made plan also aims past the target by what the trial before still missed
@@ -24,13 +25,13 @@ import dataclasses
 import numpy as np
 
 from slipplan.model.dynamics import output
-from slipplan.planning.planner import plan
 from slipplan.planning.problem import PlannerOptions
 from slipplan.tracking.constraints import constraint_task, keeps_clear
 from slipplan.tracking.identification import Identifier, Interval, learned_model
 from slipplan.tracking.loop import closed_loop
 from slipplan.tracking.plant import as_plant
-from slipplan.tracking.reference import SampledReference, sample_plan
+from slipplan.tracking.reference import SampledReference
+from slipplan.tracking.replan import limited_run, robust_reference
 
 EXCITATION = 1e-12  # (m/s)^2 per interval: as the learning controller's default
 
@@ -73,19 +74,24 @@ def next_reference(reference: SampledReference, loop, tol: float, named=None, ai
 
 def _planned(problem, reference: SampledReference, tol: float) -> SampledReference | None:
     """The robust plan of ``problem`` on the reference's grid, or None if it does not converge within
-    the torque limit and the margin of its discs."""
-    options = PlannerOptions(method="robust", tol=tol, simulation=reference.options)
-    result = plan(problem, options, n_output=0)
-    if not result.converged:
-        return None
-    try:
-        new = sample_plan(problem, result.lam, reference.sample_period, reference.hold, tol=tol,
-                          options=reference.options)  # fmt: skip
-    except RuntimeError:  # the sampled reference failed on the identified model
-        return None
+    the torque limit and the margin of its discs; a plan past the limit is planned again with the
+    limit as a torque-limit task (:func:`slipplan.tracking.replan.limited_run`)."""
     limit = reference.problem.model.robot.torque_limit
+    options = PlannerOptions(method="robust", tol=tol, simulation=reference.options)
+    new, again = _sampled(problem, options, reference), limited_run(problem, options, limit)
+    if new is not None and float(np.max(np.abs(new.u))) > limit and again is not None:
+        new = _sampled(*again, reference)
+    if new is None:
+        return None
     clear = keeps_clear(new.x[:, :2], problem.task)  # its discs' margin at every sample
     return new if float(np.max(np.abs(new.u))) <= limit and clear else None
+
+
+def _sampled(problem, options: PlannerOptions, reference: SampledReference) -> SampledReference | None:
+    """The robust plan of ``problem`` on the reference's grid (None: it does not converge there, or
+    its sampled reference fails on the identified model)."""
+    result, _, new, *_ = robust_reference(problem, options, reference.sample_period, reference.hold)
+    return new if result.converged else None
 
 
 def trial_loops(reference: SampledReference, controller_of, plant, options, tol: float) -> list:

@@ -10,14 +10,15 @@ At each sample t_k, with the state measured at t_j (j <= k):
 2. **Drive.** The plan's own held torques are applied open loop while the learned model predicts
    that they end within ``replan_threshold`` of the target: before the ground is identified (nmpc
    on a wrong model is what carries a robot off its plan), and after, where the plan still does
-   its job (feedback would only feed the pose noise back).  A re-planned motion that meets the
-   target on the learned model is tracked by :mod:`~slipplan.tracking.controllers.nmpc` (its
-   settings are this controller's ``iterations`` ... ``max_steps``) predicting with the learned
-   model, which the identification keeps refining (its torque plus the hold's offset,
-   :func:`~slipplan.tracking.reference.hold_offset`: where it keeps the plan, the plan's torques);
+   its job (feedback would only feed the pose noise back); nmpc tracks a plan past the torque
+   limit from the start.  A re-planned motion that meets the target on the learned model is tracked
+   by :mod:`~slipplan.tracking.controllers.nmpc` (its settings are this controller's ``iterations``
+   ... ``max_steps``) predicting with the learned model, which the identification keeps refining
+   (its torque plus :func:`~slipplan.tracking.reference.hold_offset`: where it keeps the plan, the plan's);
    a step of nmpc stands only if the learned model predicts that the new coefficients end closer to
-   the target than the old ones and keep the margin of the plan's discs at every remaining sample
-   (else it is undone: ``undone`` counts them), so that noise cannot walk it away, nor into a disc.
+   the target than the old ones (or alone keep the torque limit) and keep the margin of the plan's
+   discs at every remaining sample (else it is undone: ``undone`` counts them), so that noise
+   cannot walk it away, nor into a disc.
 3. **Re-plan.** Once a surface is named, if the learned model predicts from the measured state that
    the current plan ends farther than ``replan_threshold`` from the target, or enters a disc's
    margin, a re-plan starts (:mod:`slipplan.tracking.replan`, with the plan's constraint tasks:
@@ -93,9 +94,8 @@ class Settings(nmpc.Settings):
         super().__post_init__()
         check_fields("controller", self, BOUNDS)
 
-
-def _nmpc_settings(settings: Settings) -> nmpc.Settings:
-    return nmpc.Settings(**{f.name: getattr(settings, f.name) for f in dataclasses.fields(nmpc.Settings)})
+    def nmpc_settings(self) -> nmpc.Settings:
+        return nmpc.Settings(**{f.name: getattr(self, f.name) for f in dataclasses.fields(nmpc.Settings)})
 
 
 @dataclass
@@ -117,21 +117,20 @@ class Controller:
         self.ts, n = reference.sample_period, reference.n_samples
         fits = (settings.window, settings.excitation, settings.memory, settings.peak_friction_max)
         self.identifier = Identifier(self.nominal, self.ts, reference.options, *fits)
-        self.inner, self.offset = nmpc.Controller(reference, _nmpc_settings(settings)), 0
+        self.inner, self.offset = nmpc.Controller(reference, settings.nmpc_settings()), 0
         self.hold_offset = self.inner.torque_offset = hold_offset(reference)
-        self.open_torques: np.ndarray | None = reference.u  # until identified: the plan, open loop
+        within = np.max(np.abs(reference.u)) <= self.limit  # until identified the plan, or nmpc if past
+        self.open_torques: np.ndarray | None = reference.u if within else None
         self.open_start = self.retired_failures = 0
         self.measured: dict[int, np.ndarray] = {}  # sample -> the filtered state
-        self.reckoned: dict[int, np.ndarray] = {}  # ... with the dead-reckoned heading
-        self.heading: dict[int, float] = {}
+        self.reckoned, self.heading = {}, {}  # ... with the dead-reckoned heading; that heading
         self.applied = np.zeros((n, 2))
         self.pending: _Pending | None = None
         self.replans: list[replanning.Replan] = []
         self.committed: list[np.ndarray] = []  # per re-plan: the torques applied until it took effect
         self.switches: list[int] = []  # the samples where a new plan's torques were first applied
         self.estimates: list = []  # the estimate at each sample
-        self.last_start = -(10**9)
-        self.undone = 0  # nmpc steps the guard undid
+        self.last_start, self.undone = -(10**9), 0  # the last re-plan's start; nmpc steps the guard undid
         self._errors: dict = {}  # (controller, sample, coefficients, model, state) -> (miss, clearance)
 
     @property
@@ -199,10 +198,11 @@ class Controller:
         if inner.held is not None:  # nmpc's held tail: its own torques
             return u
         if not np.array_equal(inner.lam, before):  # the guard: the step stands if it ends closer, clear
-            after, (moved, clear) = inner.lam, self._prediction(j, x_measured)
+            after, (moved, clear) = inner.lam, self._prediction(j, x_measured)  # (or only it keeps the limit)
             inner.lam = before
             error, clear_before = self._prediction(j, x_measured)
-            if moved <= error and clear_enough(clear, clear_before):
+            into_limit = inner.past_limit(local_k, before) and not inner.past_limit(local_k, after)
+            if (into_limit or moved <= error) and clear_enough(clear, clear_before):
                 inner.lam = after
             else:
                 self.undone += 1
@@ -282,7 +282,7 @@ class Controller:
         new, record = replanning.replan(problem, outcome, opts, self.limit, k, effective, self.ts, ref.hold)
         self.replans.append(record)
         if new is not None and record.predicted_error < opts.tol:
-            pending.inner = nmpc.Controller(new, _nmpc_settings(s))
+            pending.inner = nmpc.Controller(new, s.nmpc_settings())
         elif new is not None:
             pending.open_torques = new.u
         elif record.status not in ("kept", "rejected (converged)"):  # no plan meets the target

@@ -19,12 +19,13 @@ predicted samples come within the margin (plus the task's aim offset), the step 
 task's, in the null space of the terminal task, d3 = -N1 1J^T (1K + 1J d) / (1J N1 1J^T), with the task's
 value and row on the predicted samples after the measured one
 (:func:`slipplan.planning.obstacles.penalty`, weighted by the sample period), 1K taken after the
-terminal step: to first order it clears the deficit without moving y(T).  It is shortened where it
-would take the torques past the limit (below).
+terminal step: to first order it clears the deficit without moving y(T).
 
 Its steps keep the nominal robot's torque limit (``robot.torque_limit``): a step whose held torques
 over the remaining samples would pass it is the same least-squares step with the limit as linear
 inequalities, and over the held tail a bounded least squares (:mod:`slipplan.tracking.limits`).
+Where the obstacle step would pass the limit, that QP also keeps each predicted sample near a disc
+at the task's aim to first order, d_k + n_k^T J_xy d >= margin + offset: the discs come first.
 
 Over the last ``tail_samples`` samples the prediction is exact for held torques: the decision
 variables become the remaining held torques themselves (started from lambda's), the nominal
@@ -49,10 +50,10 @@ import numpy as np
 
 from slipplan.model.dynamics import output_matrix
 from slipplan.model.params import with_friction_and_mass
-from slipplan.planning.obstacles import penalty
+from slipplan.planning.obstacles import AIM_OFFSET, obstacle_task, penalty
 from slipplan.simulation.sampled import held_step, predict
-from slipplan.tracking.constraints import clearing_step, obstacle_task
-from slipplan.tracking.limits import held_rows, limited_step, limited_tail_step, past_limit, within_limit
+from slipplan.tracking import limits
+from slipplan.tracking.constraints import clearing_step
 from slipplan.tracking.reference import SampledReference, endpoint_jacobian
 from slipplan.validation import LIMITS, Interval, check_fields, require
 
@@ -122,10 +123,8 @@ def speeds(x: np.ndarray) -> np.ndarray:
     return np.array([np.hypot(x[5], x[6]), x[7], x[8], x[9]])
 
 
-ESTIMATE_RANGE = (
-    np.array([0.02, 0.3]),
-    np.array([20.0, 3.0]),
-)  # Table 2's peak frictions span a factor of 27
+#: The (kappa, mass factor) estimates stay in [low, high]: Table 2's peak frictions span a factor of 27.
+ESTIMATE_RANGE = (np.array([0.02, 0.3]), np.array([20.0, 3.0]))
 
 
 class Controller:
@@ -211,21 +210,32 @@ class Controller:
             e2 = (y[1:-1] - self.y_ref[j + 1 : -1]).ravel()
             j2 = cj[1:-1].reshape(-1, self.basis.n_params)
             step = self._trusted(task_priority_step(e1, j1, e2, j2, self.settings), self.lam)
-            if self._past_limit(k, self.lam + step):
+            if self.past_limit(k, self.lam + step):
                 step = self._trusted(self._limited(k, j1, e1), self.lam)
             if self.obstacles is not None:
-                step = step + self._within_limit(k, step, self._clearing_step(pred, j1, step))
+                extra = self._clearing_step(pred, j1, step)
+                if not self.past_limit(k, self.lam + step + extra) or self.past_limit(k, self.lam + step):
+                    step = step + extra
+                else:  # the discs' step would pass the limit: a QP keeps both, the discs' clearances first
+                    step = self._trusted(self._limited(k, j1, e1, self._clearances(pred)), self.lam)
             self.lam = self.lam + step
 
-    def _past_limit(self, k: int, lam: np.ndarray) -> bool:
-        return past_limit(self._hold[k:], self.torque_offset[k:], lam, self.limit)
+    def past_limit(self, k: int, lam: np.ndarray) -> bool:
+        """The held torques of ``lam`` from sample k on pass the limit (with the caller's offset)."""
+        return limits.past_limit(self._hold[k:], self.torque_offset[k:], lam, self.limit)
 
-    def _limited(self, j: int, j1: np.ndarray, e1: np.ndarray) -> np.ndarray:
-        """The damped terminal step with the held torques from sample j on within the limit."""
+    def _limited(self, j: int, j1: np.ndarray, e1: np.ndarray, floor=None) -> np.ndarray:
+        """The damped terminal step with the held torques from sample j on within the limit (and the
+        linearised clearances ``floor`` kept: :func:`~slipplan.tracking.limits.clearance_rows`)."""
         g = j1 @ j1.T
         mu = self.settings.damping * np.trace(g) / g.shape[0]
-        rows = held_rows(self._hold[j:])
-        return limited_step(j1, e1, mu, self.lam, rows, self.torque_offset[j:].T.ravel(), self.limit)
+        rows, offset = limits.held_rows(self._hold[j:]), self.torque_offset[j:].T.ravel()
+        return limits.limited_step(j1, e1, mu, self.lam, rows, offset, self.limit, floor)
+
+    def _clearances(self, pred):
+        """The discs' clearances at the predicted samples after the measured one, as QP rows."""
+        aim = self.obstacles.margin + AIM_OFFSET
+        return limits.clearance_rows(pred.x[1:, :2], pred.J[1:, :2, :], self.obstacles.obstacles, aim)
 
     def _clearing_step(self, pred, j1: np.ndarray, step: np.ndarray) -> np.ndarray:
         """The obstacle task's step in the null space of the terminal task, to first order clearing
@@ -235,9 +245,6 @@ class Controller:
         value, row = penalty(pred.x[1:, :2], pred.J[1:, :2, :], discs.obstacles, discs.margin, weights)
         null = np.eye(j1.shape[1]) - damped_pinv(j1, self.settings.damping) @ j1
         return clearing_step(value, row, null, step)
-
-    def _within_limit(self, k: int, step: np.ndarray, extra: np.ndarray) -> np.ndarray:
-        return within_limit(self._hold[k:], self.torque_offset[k:], self.lam + step, extra, self.limit)
 
     def _trusted(self, step: np.ndarray, current: np.ndarray) -> np.ndarray:
         """``step`` shortened to at most trust_radius max(|current|, 1)."""
@@ -267,7 +274,8 @@ class Controller:
             if np.max(np.abs(self.held.ravel() - step)) > self.limit:
                 gg = g @ g.T
                 mu = self.settings.damping * np.trace(gg) / gg.shape[0]
-                step = self._trusted(limited_tail_step(g, e1, mu, self.held, self.limit), self.held.ravel())
+                bounded = limits.limited_tail_step(g, e1, mu, self.held, self.limit)
+                step = self._trusted(bounded, self.held.ravel())
             self.held = self.held - step.reshape(-1, 2)
 
     def control(self, k: int, j: int, x_measured: np.ndarray) -> np.ndarray:
