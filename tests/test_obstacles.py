@@ -11,6 +11,7 @@ import pytest
 
 from slipplan.analysis.obstacles import obstacle_outcomes
 from slipplan.app.config import ConfigError
+from slipplan.app.problem_config import ignored_discs
 from slipplan.app.store import summary_frame
 from slipplan.app.workflow import validate_jobs
 from slipplan.planning import Status, plan
@@ -98,7 +99,7 @@ def test_the_summary_stores_the_plans_min_clearance_and_peak_torque(park_plan):
 
 
 def test_a_plan_that_cannot_keep_the_margin_is_not_converged_and_says_by_how_much_in_one_line():
-    spec = paper_spec("obstacle_park", "scenario.obstacles=[[5,0,0.3]]", "planner.max_iter=30")  # over y_d
+    spec = paper_spec("obstacle_park", "scenario.obstacles=[[4.6,0,0.33]]", "planner.max_iter=30")  # by y_d
     res = plan(spec.problem, spec.options)
     assert res.status is Status.max_iterations
     stored = re.search(
@@ -145,8 +146,10 @@ def test_a_one_task_stack_is_that_tasks_eq_47_for_a_minimising_task():
         (["objective=stack"], "objective.tasks"),
         (["objective=obstacles", "objective.margin=-0.1"], "objective.margin"),
         (["scenario.obstacles=[[1,2]]"], "scenario.obstacles[0]"),  # checked whatever the objective
-        (["objective=obstacles", "scenario.obstacles=[[1,2,-0.3]]"], "scenario.obstacles[0]"),
+        (["objective=obstacles", "scenario.obstacles=[[1,2,-0.3]]"], "scenario.obstacles[0] r: must be"),
         (["objective=torque_limit", "objective.torque_limit=0"], "objective.torque_limit"),
+        (["objective=obstacles"], "planner.decay"),  # the paper preset's gamma1 0 would ignore the disc
+        (["objective=stack", "objective.tasks=[energy,torque_limit]"], "planner.decay"),
         (
             ["objective=stack", "objective.tasks=[obstacles,energy]", "objective.decays=[1]"],
             "objective.decays",
@@ -304,3 +307,51 @@ def test_a_plan_whose_verified_re_simulation_breaks_a_constraint_is_constraint_u
     assert res.status is Status.constraint_unmet and res.final_error < spec.options.tol
     assert "obstacles: clearance" in res.message and "< objective.margin = 1.05 m (by " in res.message
     assert "\n" not in res.message and isinstance(res.checks[0], Check)
+
+
+def test_the_optimum_on_obstacle_park_has_the_same_bits_at_one_and_two_blas_threads():
+    """SLSQP reads the last bits of its matrix products: plan() runs on one BLAS thread, so a shell
+    (a thread per core) and a Snakemake job (one thread) store the same plan."""
+    from threadpoolctl import threadpool_limits
+
+    spec = paper_spec("obstacle_park", "planner.method=optimal")
+    results = []
+    for threads in (1, 2):
+        with threadpool_limits(limits=threads, user_api="blas"):
+            results.append(plan(spec.problem, spec.options, n_output=0))
+    assert results[0].converged and np.array_equal(results[0].lam, results[1].lam)
+
+
+@pytest.mark.parametrize(
+    "overrides, warned",
+    [
+        (("objective=energy",), True),
+        (("objective=stack", "objective.tasks=[energy]"), True),
+        ((), False),  # obstacle_park's own objective=obstacles
+        (("objective=stack", "objective.tasks=[obstacles,energy]"), False),
+    ],
+)
+def test_discs_that_the_objective_would_ignore_are_warned_of(overrides, warned):
+    message = ignored_discs(paper_spec("obstacle_park", *overrides).resolved)
+    assert (message is not None) == warned
+    assert not warned or message.startswith("scenario.obstacles: objective=") and "1 disc" in message
+
+
+def test_a_stacks_settings_outside_a_stack_exit_naming_the_key():
+    with pytest.raises(ConfigError) as err:
+        validate_jobs(["experiment=obstacle_park", "objective.tasks=[obstacles,energy]"], multirun=False)
+    assert str(err.value).startswith("objective.tasks: applies to objective=stack only")
+
+
+def test_a_disc_over_the_target_is_infeasible_at_once_saying_which():
+    spec = paper_spec("obstacle_park", "scenario.obstacles=[[5.0,0.0,0.3]]")
+    result = plan(spec.problem, spec.options, n_output=0)
+    assert result.status is Status.infeasible and result.iterations == 0
+    assert "The target (5, 0) lies within the margin of disc 1 (5, 0, r = 0.3)" in result.message
+    assert "\n" not in result.message
+
+
+def test_a_disc_over_the_start_exits_naming_the_start_pose():
+    with pytest.raises(ConfigError) as err:
+        validate_jobs(["experiment=obstacle_park", "scenario.obstacles=[[0,0,0.3]]"], multirun=False)
+    assert str(err.value).startswith("scenario.start_pose: The start (0, 0) lies within the margin of disc 1")

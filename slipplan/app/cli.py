@@ -35,12 +35,15 @@ OWN_FLAGS = {"-v": "verbose=true", "--verbose": "verbose=true"}
 
 def execute(spec: RunSpec, root: Path) -> Path:
     """Plan one run and store it under ``root/run_id`` (the root is checked first, before any planning)."""
+    from slipplan.app.problem_config import ignored_discs
     from slipplan.app.store import write_run
     from slipplan.planning import plan
 
     check_writable(root)
     log.info("run %s: %s on %s, objective %s", spec.run_id, spec.scenario, spec.surface, spec.objective,
              extra=console.DETAIL)  # fmt: skip
+    if (warning := ignored_discs(spec.resolved)) is not None:
+        log.warning(warning)
     result = plan(spec.problem, spec.options, n_output=spec.n_output)
     console.stop_if_interrupted()
     try:

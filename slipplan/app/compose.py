@@ -108,5 +108,11 @@ def release_hydra() -> None:
 
 
 def experiment_spec(name: str, *overrides: str):
-    """The run of conf/experiment/<name>.yaml (with ``overrides``) in the planner's own types."""
+    """The run of conf/experiment/<name>.yaml (with ``overrides``, each a ``key=value`` string) in the
+    planner's own types."""
+    for o in overrides:
+        if not isinstance(o, str):
+            raise TypeError(
+                f"give each override as a string, experiment_spec({name!r}, 'key=value', ...), got {o!r}"
+            )
     return to_run_spec(compose_run([f"experiment={name}", *overrides]))

@@ -12,7 +12,7 @@ from slipplan.model.params import SlipModel
 from slipplan.model.robot import Robot
 from slipplan.model.surfaces import SURFACES, Surface
 from slipplan.planning.objectives import make_task
-from slipplan.planning.obstacles import checked_obstacles
+from slipplan.planning.obstacles import checked_obstacles, inside_a_margin, obstacle_task
 from slipplan.planning.problem import PlanningProblem
 from slipplan.validation import check, check_each, require
 
@@ -52,6 +52,9 @@ def planning_problem(d: dict) -> PlanningProblem:
     x0 = np.array([x, y, model.robot.half_axle * th, 0.0, 0.0, *sc["start_velocity"]], dtype=float)
     target = np.asarray(check_each("scenario.target", sc["target"], size=3), dtype=float)
     task = secondary_task(d, model)
+    discs = obstacle_task(task)  # a re-plan's start may lie within a margin, a config's may not
+    inside = inside_a_margin(discs, x0, "start", "scenario.start_pose") if discs is not None else ""
+    require(not inside, "scenario.start_pose", inside)
     return PlanningProblem(model, x0, target, basis, lambda0_vector(b, basis.n_per_input), task)
 
 
@@ -59,6 +62,12 @@ def secondary_task(d: dict, model: SlipModel):
     """The ``objective`` section's task (None for "none"), with the scenario's discs."""
     ob = d["objective"]
     obstacles = checked_obstacles(d["scenario"].get("obstacles") or [])  # checked with any objective
+    for key in ("tasks", "decays"):
+        require(
+            ob["name"] == "stack" or not ob.get(key),
+            f"objective.{key}",
+            f"applies to objective=stack only, not objective={ob['name']}",
+        )
     limit = model.robot.torque_limit if ob.get("torque_limit") is None else ob["torque_limit"]
     return make_task(
         ob["name"],
@@ -68,4 +77,17 @@ def secondary_task(d: dict, model: SlipModel):
         torque_limit=limit,
         tasks=ob.get("tasks") or [],
         decays=ob.get("decays"),
+    )
+
+
+def ignored_discs(d: dict) -> str | None:
+    """What to warn of where the resolved config ``d`` has discs (``scenario.obstacles``) but its
+    objective no obstacle task, so that its plan does not keep clear of them (None: nothing)."""
+    ob, discs = d["objective"], d["scenario"].get("obstacles") or []
+    tasks = (ob.get("tasks") or []) if ob["name"] == "stack" else [ob["name"]]
+    if not len(discs) or "obstacles" in tasks:
+        return None
+    return (
+        f"scenario.obstacles: objective={ob['name']} has no obstacle task, so this plan ignores its "
+        f"{len(discs)} disc(s) (objective=obstacles, or a stack with obstacles, keeps clear of them)"
     )

@@ -39,7 +39,7 @@ def checked_obstacles(obstacles) -> np.ndarray:
         ok = isinstance(disc, list | tuple | np.ndarray) and len(disc) == 3
         require(ok, f"scenario.obstacles[{k}]", f"needs [x, y, r], got {disc!r}")
         for name, value in zip(("x", "y", "r"), disc, strict=True):
-            check(f"scenario.obstacles[{k}]", value, LIMITS[f"scenario.obstacles.{name}"])
+            check(f"scenario.obstacles[{k}] {name}", value, LIMITS[f"scenario.obstacles.{name}"])
     return np.asarray(rows, dtype=float).reshape(-1, 3)
 
 
@@ -82,6 +82,28 @@ class ObstacleTask:
         cx, cy, r = self.obstacles[k]
         where = f"disc {k + 1} ({cx:g}, {cy:g}, r = {r:g})"
         return Check(self.name, float(d[j, k]), self.margin, float(t[j]), where, lower=True)
+
+
+def obstacle_task(task) -> ObstacleTask | None:
+    """The obstacle task of ``task`` (a task, a stack or None), if it has one with at least one disc."""
+    members = getattr(task, "tasks", [task])  # a stack's tasks, or the task itself
+    found = next((t for t in members if isinstance(t, ObstacleTask)), None)
+    return found if found is not None and len(found.obstacles) else None
+
+
+def inside_a_margin(task: ObstacleTask, point, name: str, key: str) -> str:
+    """'' if the position ``point`` (the plan's ``name``: start or target, config key ``key``) keeps
+    ``task``'s margin from every disc, else a sentence saying which disc's margin it lies within: no
+    motion from or to there keeps it."""
+    d = clearances(np.asarray(point, dtype=float)[None, :2], task.obstacles)[0]
+    for k in np.flatnonzero(d < task.margin):
+        cx, cy, r = task.obstacles[k]
+        return (
+            f"The {name} ({point[0]:g}, {point[1]:g}) lies within the margin of disc {k + 1} "
+            f"({cx:g}, {cy:g}, r = {r:g}): d - margin = {d[k] - task.margin:.3g} m. Move the disc, "
+            f"or change {key} or objective.margin."
+        )
+    return ""
 
 
 def _trapezoid_weights(t: np.ndarray) -> np.ndarray:

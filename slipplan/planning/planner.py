@@ -17,14 +17,17 @@ from slipplan.model.dynamics import output
 from slipplan.planning.constraint import unmet
 from slipplan.planning.methods import METHODS
 from slipplan.planning.objectives import constraint_tasks
+from slipplan.planning.obstacles import inside_a_margin, obstacle_task
 from slipplan.planning.problem import N_OUTPUT, PlannerOptions, PlanningProblem, PlanResult, Status, validate
 from slipplan.planning.reachability import out_of_reach, out_of_torque_reach
 from slipplan.planning.run import Run
 from slipplan.planning.torque import peak_torque
+from slipplan.simulation.blas import one_thread
 
 log = logging.getLogger("slipplan.planning")
 
 
+@one_thread  # the same numbers at any BLAS thread count (slipplan.simulation.blas)
 def plan(
     problem: PlanningProblem, options: PlannerOptions = PlannerOptions(), *, n_output: int = N_OUTPUT
 ) -> PlanResult:
@@ -53,6 +56,8 @@ def plan(
         unreachable = unreachable or out_of_torque_reach(
             problem.model, problem.x0, problem.target, problem.basis.horizon, limit
         )
+    if (discs := obstacle_task(problem.task)) is not None:
+        unreachable = unreachable or inside_a_margin(discs, problem.target, "target", "scenario.target")
     if unreachable:
         status, secondary, detail = Status.infeasible, None, unreachable
     else:
@@ -78,11 +83,13 @@ def plan(
 def _constraint_hint(run: Run, status: Status) -> str:
     """For a run with constraint tasks that used its budget: that they may be out of the basis's reach
     ('' otherwise)."""
-    if status is not Status.max_iterations or not constraint_tasks(run.problem.task):
+    keys = {"obstacles": "objective.margin", "torque_limit": "objective.torque_limit"}
+    relax = [keys[t.name] for t in constraint_tasks(run.problem.task) if t.name in keys]
+    if status is not Status.max_iterations or not relax:
         return ""
     return (
         "If a constraint task is still broken, it may be out of this basis's reach: raise basis.order, "
-        "or relax objective.torque_limit or objective.margin."
+        f"or relax {' or '.join(relax)}."
     )
 
 

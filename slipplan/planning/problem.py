@@ -16,7 +16,7 @@ import numpy as np
 from slipplan.model.basis import FourierBasis
 from slipplan.model.params import SlipModel
 from slipplan.planning.methods import METHODS
-from slipplan.planning.objectives import SecondaryTask
+from slipplan.planning.objectives import SecondaryTask, constraint_tasks
 from slipplan.simulation.options import IntegratorOptions
 from slipplan.validation import InvalidValue, check, check_each, require
 
@@ -188,4 +188,12 @@ def validate(problem: PlanningProblem, options: PlannerOptions) -> None:
         not METHODS[options.method].NEEDS_TASK or problem.task is not None,
         "planner.method",
         f"{options.method!r} needs a secondary objective: objective=energy or objective=slip",
+    )
+    kept = [t.name for t in constraint_tasks(problem.task)]
+    require(
+        not kept or options.decay[1] != 0 or options.method == "optimal",  # optimal: inequalities
+        "planner.decay",
+        f"gamma1 = 0 ignores the secondary task, so its {' and '.join(kept)} constraint could not be met"
+        f" (a paper experiment's preset sets it): give planner.decay=[{options.decay[0]:g},null] for"
+        " the task's own rate",
     )
