@@ -1,6 +1,7 @@
 """``slipplan-track`` as a user meets it: it finds the paper's runs, keeps every closed loop in a
 directory of its own, says what the table stores, and ends every bad command line in one line."""
 
+import json
 import shutil
 from pathlib import Path
 
@@ -83,6 +84,41 @@ def test_two_controllers_leave_two_results_each_in_a_directory_named_by_its_conf
         assert list(pd.read_parquet(out / "tracking.parquet")["controller"]) == [controller]
     _, other = track(["plan=fig3", "controller=tvlqr", FAST, "truth.mass_factor=1.1"], capsys)
     assert other not in outs.values() and (outs["tvlqr"] / "tracking.parquet").is_file()
+
+
+@pytest.mark.parametrize("controller", ["nmpc", "learning"])
+def test_a_tracking_torque_limit_below_the_plans_peak_is_kept_not_clipped(controller, in_store, capsys):
+    """Fig. 3's plan peaks at 0.75 N m: under tracking.torque_limit=0.7 the controllers that plan keep
+    0.7 in their own steps and re-plans, so the loop's clip never acts."""
+    rows = {}
+    for name in (controller, "open_loop"):
+        _, out = track(["plan=fig3", f"controller={name}", FAST, "tracking.torque_limit=0.7"], capsys)
+        rows[name] = pd.read_parquet(out / "tracking.parquet").iloc[0]
+    row, open_loop = rows[controller], rows["open_loop"]
+    assert open_loop["saturated_share"] > 0  # the plan itself passes the limit
+    assert row["torque_limit"] == 0.7 and row["peak_torque"] <= 0.7
+    assert row["saturated_share"] == 0 and row["position_error"] < 0.01
+
+
+def test_a_replan_past_the_tracking_torque_limit_is_planned_again_within_it(in_store, capsys):
+    """Fig. 3's plan (peak 0.75 N m) under tracking.torque_limit=0.76 with the mass 20 % up: the
+    learned model's re-plans need 0.82-0.89 N m, and planned again with the limit as a task they
+    keep it (without that every one was rejected and the robot ended 0.54 m off)."""
+    argv = ["plan=fig3", "controller=learning", "tracking.torque_limit=0.76", "truth.mass_factor=1.2"]
+    row = pd.read_parquet(track(argv, capsys)[1] / "tracking.parquet").iloc[0]
+    replans = json.loads(row["replan_log"])
+    assert replans and all(r["accepted"] and r["peak_torque"] <= 0.76 for r in replans)
+    assert row["saturated_share"] == 0 and row["position_error"] < 1e-3
+
+
+def test_with_trials_the_table_holds_a_row_per_trial_driven_and_the_line_names_the_last(in_store, capsys):
+    last, out = track(["plan=fig3", "truth.mass_factor=1.2", "tracking.trials=3", FAST], capsys)
+    table = pd.read_parquet(out / "tracking.parquet")
+    trials = list(table["trial"])
+    assert trials == list(range(1, len(trials) + 1)) and len(trials) >= 2
+    assert set(table["controller"]) == {"learning"}
+    assert f"(no noise, trial {trials[-1]}): " in last
+    assert pd.read_parquet(out / "trajectories.parquet")["run_id"].nunique() == len(trials)
 
 
 def test_rerunning_the_same_config_rewrites_its_own_directory_with_the_same_figures(in_store, capsys):
@@ -201,6 +237,22 @@ def test_an_odd_command_line_ends_in_one_line_and_exit_2_for_config_or_1_for_io(
         assert err.startswith(
             ("slipplan-track: output_root: ", "slipplan-track: --out: ", "slipplan-track: plannable_cache: ")
         )
+
+
+def test_one_closed_loop_prints_one_line_even_where_it_re_plans(store, tmp_path):
+    """The learning controller re-plans under the mass 20 % up: the planner's iterations and the
+    plannability run stay off the console (a subprocess: the console is the command's own)."""
+    import subprocess
+    import sys
+
+    cmd = [str(Path(sys.executable).parent / "slipplan-track"), "plan=fig3", "truth.mass_factor=1.2",
+           FAST, f"output_root={tmp_path}"]  # fmt: skip
+    res = subprocess.run(cmd, cwd=store, capture_output=True, text=True)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    (line,) = res.stdout.splitlines()
+    assert line.startswith("slipplan-track: learning on mass x1.2 (no noise): completed")
+    (table,) = tmp_path.glob("*/tracking.parquet")
+    assert pd.read_parquet(table)["replans"].iloc[0] > 0
 
 
 @pytest.mark.e2e

@@ -152,6 +152,27 @@ def set_console(verbose: bool) -> None:
             handler.addFilter(OneLinePerRun())
 
 
+class Kept(logging.Filter):
+    """Passes every warning and the records ``keep(record)`` passes."""
+
+    def __init__(self, keep) -> None:
+        super().__init__()
+        self.keep = keep
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return record.levelno >= logging.WARNING or bool(self.keep(record))
+
+
+def keep_on_console(keep) -> None:
+    """Show on the console handlers of the root logger every warning and the records ``keep(record)``
+    passes, in place of an earlier such filter (``slipplan-track``'s console)."""
+    for handler in logging.getLogger().handlers:
+        if _is_console(handler):
+            for old in [f for f in handler.filters if isinstance(f, Kept)]:
+                handler.removeFilter(old)
+            handler.addFilter(Kept(keep))
+
+
 def _is_console(handler: logging.Handler) -> bool:
     """A stream handler on stdout or stderr, whatever they are (a terminal, a pipe or a file)."""
     if type(handler) is not logging.StreamHandler:  # FileHandler, pytest's capture: not the console

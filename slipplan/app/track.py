@@ -15,6 +15,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from slipplan.app import console
 from slipplan.app.config import ConfigError
 from slipplan.app.track_config import TrackSpec, composed_track, to_track_spec
 
@@ -67,6 +68,9 @@ def main(argv: list[str] | None = None) -> None:
     ap = _parser()
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stdout)
+    # on the console: the matrix's line per cell (its progress) and every warning; not the planner's
+    # iterations (of the re-plans and plannability runs), and for one closed loop its one line only
+    console.keep_on_console(lambda record: args.matrix and record.name == "slipplan.tracking")
     if args.matrix:
         if args.out is None or not args.out.strip():
             ap.error("--matrix needs --out, the chunk's directory")
@@ -121,15 +125,17 @@ def _one(spec: TrackSpec) -> None:
         )
     except ConfigError as err:  # a value that does not fit the plan (a sample period that does not divide T)
         _exit_config(err)
-    rows, frames = rows[-1:], frames[-1:]
+    mine = [i for i, row in enumerate(rows) if row["controller"] == spec.controller]  # each of its trials
+    rows, frames = [rows[i] for i in mine], [frames[i] for i in mine]
     try:
         write_tracking(rows, frames, out, provenance({**spec.resolved, "plan": str(run_dir)}))
     except OSError as err:
         _exit(f"output_root: cannot write {out}: {err.strerror or err}", IO_ERROR_EXIT)
-    r = rows[0]
+    r = rows[-1]
     noise = f"seed {r['seed']}" if r["noisy"] else "no noise"
+    trial = f", trial {r['trial']}" if len(rows) > 1 else ""  # the last one driven
     print(
-        f"slipplan-track: {r['controller']} on {r['perturbation']} ({noise}): {r['status']}, ends "
+        f"slipplan-track: {r['controller']} on {r['perturbation']} ({noise}{trial}): {r['status']}, ends "
         f"{r['position_error']:.3g} m and {r['heading_error']:.3g} rad from the target "
         f"(open loop: {r['open_loop_position_error']:.3g} m); "
         f"controller p95 {r['step_wall_p95_ms']:.3g} ms per sample -> {out}/tracking.parquet"

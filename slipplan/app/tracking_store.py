@@ -74,8 +74,8 @@ def find_plan(value, runs: Path = RUNS) -> Path:
         require(
             (run_dir / "summary.parquet").is_file(),
             "plan",
-            f"{text}'s paper run {run_dir} is not stored; make it with `snakemake --cores 2` "
-            f"or `slipplan experiment={text} output_root={runs}`",
+            f"{text}'s paper run {run_dir} is not stored; make it with `slipplan experiment={text} "
+            f"output_root={runs}` (`snakemake --cores 2` makes those of the paper and of obstacle_park)",
         )
         return run_dir
     run_dir = Path(text)
