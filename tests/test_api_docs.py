@@ -84,3 +84,10 @@ def test_default_options_run_a_task_with_its_papers_decay_rate_and_an_explicit_o
     assert PlannerOptions().for_task(SlipTask()).decay == (0.5, 2.5)
     assert PlannerOptions().for_task(None).decay == (0.5, 0.0)
     assert PlannerOptions(decay=(0.4, 0.0)).for_task(SlipTask()).decay == (0.4, 0.0)
+
+
+def test_experiment_spec_given_a_list_of_overrides_says_to_give_strings():
+    from slipplan.app.compose import experiment_spec
+
+    with pytest.raises(TypeError, match=r"experiment_spec\('fig4', 'key=value', \.\.\.\)"):
+        experiment_spec("fig4", ["objective=obstacles"])

@@ -62,3 +62,15 @@ def test_the_figure_check_finds_a_changed_number_a_wrong_unit_and_an_unknown_key
     assert misquoted("0.91 s (`cold_process_cached_s`) or 1\n  (`cold_process_cached_s`)", figures) == []
     for text in ("1.3 s (`cold_process_cached_s`)", "0.91 ms (`cold_process_cached_s`)", "3 s\n(`start_s`)"):
         assert len(misquoted(text, figures)) == 1, text
+
+
+@pytest.mark.parametrize(
+    "page, opening",
+    [("api.md", "`list(CONTROLLERS)` names them all ("), ("configuration.md", "one option per controller (")],
+)
+def test_the_docs_lists_of_controllers_name_every_registered_one_in_its_order(page, opening):
+    from slipplan.tracking.controllers import CONTROLLERS
+
+    text = " ".join((REPO / "docs" / page).read_text().split())
+    listed = text.split(opening, 1)[1].split(")", 1)[0]
+    assert re.findall(r"`(\w+)`", listed) == list(CONTROLLERS)
