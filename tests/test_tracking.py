@@ -181,7 +181,9 @@ class Recorder:
 
 def test_noise_is_on_the_pose_only_reproducible_by_seed_and_a_late_measurement_is_the_previous_one():
     ref = reference()
-    options = TrackingOptions(position_noise=0.01, heading_noise=0.01, seed=3, delay_samples=1)
+    options = TrackingOptions(
+        position_noise=0.01, heading_noise=0.01, seed=3, delay_samples=1, pose_filter=False
+    )
     first = closed_loop(ref, Recorder(ref), ref.problem.model, options)
     again = closed_loop(ref, Recorder(ref), ref.problem.model, options)
     assert np.array_equal(first.measured, again.measured)

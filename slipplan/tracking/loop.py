@@ -1,7 +1,8 @@
 """The closed loop: a sampled controller driving a plant under a zero-order hold.
 
 At each t_k = k Ts the controller receives the measured state (the true state plus the
-options' pose noise, ``delay_samples`` late) and returns torques held over [t_k, t_k+1); the
+options' pose noise, its pose filtered on the exact rates: :mod:`slipplan.tracking.estimator`,
+``delay_samples`` late) and returns torques held over [t_k, t_k+1); the
 plant (:mod:`slipplan.tracking.plant`) gives the state at t_k+1.  A true model given as a
 :class:`~slipplan.model.params.SlipModel` is integrated over the interval with the reference's
 integrator options (:func:`slipplan.simulation.sampled.held_step`: the tolerances, step budget and
@@ -26,6 +27,7 @@ from slipplan.model.params import P_HALF_AXLE, SlipModel
 from slipplan.planning.problem import PlanningProblem
 from slipplan.simulation.augmented import INTEGRAL_NAMES
 from slipplan.simulation.blas import one_thread
+from slipplan.tracking.estimator import pose_filter
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.plant import Plant, as_plant
 from slipplan.tracking.reference import SampledReference
@@ -45,7 +47,7 @@ class ClosedLoop:
 
     t: np.ndarray  # (n + 1,) the samples reached
     x: np.ndarray  # (n + 1, 10) the true states
-    measured: np.ndarray  # (n, 10) what the controller was sent at each sample
+    measured: np.ndarray  # (n, 10) what the controller was sent at each sample (the filtered pose)
     u: np.ndarray  # (n, 2) the torques applied over [t_k, t_k+1)
     saturated: np.ndarray  # (n,) bool: u_k was clipped to the torque limit
     torque_limit: float  # [N m] the limit in force (:func:`torque_limit`)
@@ -105,17 +107,18 @@ def closed_loop(
     noise = measurement_noise(options, n, p[P_HALF_AXLE])
     x = np.empty((n + 1, N_STATE))
     x[0] = reference.problem.x0
-    measured, u = np.empty((n, N_STATE)), np.empty((n, 2))
+    sent, u = np.empty((n, N_STATE)), np.empty((n, 2))
+    estimator = pose_filter(options, p[P_HALF_AXLE], controller)
     saturated, compute = np.zeros(n, dtype=bool), np.empty(n)
     totals = dict.fromkeys(INTEGRAL_NAMES, 0.0)
     limit = torque_limit(reference, options)
     status, message, reached = LoopStatus.completed, LoopStatus.completed.value, n
     plant.start(x[0])
     for k in range(n):
-        measured[k] = x[k] + noise[k]
+        sent[k] = estimator.update(x[k] + noise[k])
         j = max(k - options.delay_samples, 0)
         start = time.perf_counter()
-        wanted = np.asarray(controller.control(k, j, measured[j]), dtype=float)
+        wanted = np.asarray(controller.control(k, j, sent[j]), dtype=float)
         compute[k] = time.perf_counter() - start
         u[k] = np.clip(wanted, -limit, limit)
         saturated[k] = bool(np.any(u[k] != wanted))
@@ -131,7 +134,7 @@ def closed_loop(
     return ClosedLoop(
         reference.t[: m + 1],
         x[: m + 1],
-        measured[:m],
+        sent[:m],
         u[:m],
         saturated[:m],
         limit,

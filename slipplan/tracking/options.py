@@ -26,6 +26,9 @@ class TrackingOptions:
     torque_limit : |u_i| <= this [N m] besides the nominal robot's own ``robot.torque_limit``
         (None, the default: that one alone); the smaller of the two is in force, and a clipped
         sample counts as saturated.
+    pose_filter : whether the controllers see the pose filtered on the exact rates
+        (:mod:`slipplan.tracking.estimator`) rather than as measured; with no noise they are one.
+    dead_reckoning_sigma : sigma_p [m] per sample of the filter's prediction from the rates.
     trials : how many trials a controller that learns across trials (``learning``) drives; trial
         j+1 drives a plan re-made on the model identified over trial j
         (:mod:`slipplan.tracking.trials`).  Other controllers drive one.
@@ -39,12 +42,17 @@ class TrackingOptions:
     delay_samples: int = 0
     torque_limit: float | None = None
     trials: int = 1
+    pose_filter: bool = True
+    dead_reckoning_sigma: float = 1e-3
 
     def __post_init__(self) -> None:
         if self.hold not in HOLDS:
             raise InvalidValue(f"tracking.hold: must be one of {HOLDS}, got {self.hold!r}")
         for key in ("sample_period", "position_noise", "heading_noise", "seed", "delay_samples", "trials"):
             check(f"tracking.{key}", getattr(self, key))
+        if not isinstance(self.pose_filter, bool):
+            raise InvalidValue(f"tracking.pose_filter: must be true or false, got {self.pose_filter!r}")
+        check("tracking.dead_reckoning_sigma", self.dead_reckoning_sigma)
         if self.torque_limit is not None:
             check("tracking.torque_limit", self.torque_limit)
 

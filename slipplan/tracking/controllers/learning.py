@@ -1,7 +1,6 @@
 """``learning``: identify the ground online, re-plan on what was learned, track with nmpc.
 
 At each sample t_k, with the state measured at t_j (j <= k):
-
 1. **Identify.** The last measured interval goes to :class:`slipplan.tracking.identification.Identifier`:
    a bank of the seven Table 2 curves, each with its own fitted mass, scored over the last
    ``window`` intervals, names a surface once the scores tell them apart (``excitation``); a
@@ -32,10 +31,10 @@ At each sample t_k, with the state measured at t_j (j <= k):
    ends as close as it can rather than let nmpc chase a target out of reach.  At most ``max_replans``
    start, none with less than ``min_horizon`` s left, none within ``window`` samples of the last.
 
-The measured pose is filtered: pose = prediction + ``pose_gain`` (measured - prediction), the
-prediction being the learned model's held step from the last filtered state (the rates are measured
-without noise and are used as they are).  The identification is given the filtered states with the
-heading dead-reckoned from the plan's start (the trapezoid of the exact l theta_dot).
+It filters the measured pose itself (``filters_pose``: the loop sends it as measured): pose = prediction
++ ``pose_gain`` (measured - prediction), the prediction the learned model's held step from the last
+filtered state (the rates are exact).  The identification is given the filtered states with the heading
+dead-reckoned from the plan's start (the trapezoid of the exact l theta_dot).
 
 Every re-plan is recorded in ``replans`` and the estimate at every sample in ``estimates``.
 """
@@ -110,6 +109,8 @@ class _Pending:
 
 
 class Controller:
+    filters_pose = True  # on its nominal model (_filtered): the loop sends it the pose as measured
+
     def __init__(self, reference, settings: Settings = Settings()) -> None:
         self.reference, self.settings = reference, settings
         self.nominal = reference.problem.model
@@ -249,9 +250,8 @@ class Controller:
         """The held torques the current plan gives samples k .. N - 1 without further feedback."""
         if self.open_torques is not None:
             return self.open_torques[k - self.open_start :]
-        inner = self.inner
+        inner, local = self.inner, k - self.offset
         coefficients = inner.lam.reshape(inner.basis.n_inputs, inner.basis.n_per_input)
-        local = k - self.offset
         return inner._hold[local:] @ coefficients.T + self.hold_offset[local:]
 
     def _start_replan(self, k: int, j: int, x_measured: np.ndarray, u_k: np.ndarray) -> None:
