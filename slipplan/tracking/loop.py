@@ -47,7 +47,7 @@ class ClosedLoop:
 
     t: np.ndarray  # (n + 1,) the samples reached
     x: np.ndarray  # (n + 1, 10) the true states
-    measured: np.ndarray  # (n, 10) what the controller was sent at each sample (the filtered pose)
+    measured: np.ndarray  # (n, 10) what the controller was sent at each sample (slipplan.tracking.estimator)
     u: np.ndarray  # (n, 2) the torques applied over [t_k, t_k+1)
     saturated: np.ndarray  # (n,) bool: u_k was clipped to the torque limit
     torque_limit: float  # [N m] the limit in force (:func:`torque_limit`)
