@@ -119,9 +119,9 @@ class Memo:
         """The ``plannable`` columns of cell ``mismatch`` of a plan of ``problem`` made with ``options``."""
         run, robust = planning_run(problem, options, mismatch)
         limit = run.model.robot.torque_limit
-        outcome, again = self.outcome(run, robust), limited_run(run, robust, limit)
+        outcome = self.outcome(run, robust)
         past = outcome["plannable_status"] == "converged" and outcome["plannable_peak_torque"] > limit
-        if past and again is not None:  # again, within the limit
+        if past and (again := limited_run(run, robust, limit)) is not None:  # again, within the limit
             outcome = self.outcome(*again)
         return {"plannable": is_plannable(outcome, limit), **{f: outcome[f] for f in FIELDS}}
 

@@ -42,14 +42,13 @@ class PoseFilter:
     def __init__(self, sample_period: float, gains: np.ndarray) -> None:
         self.sample_period = sample_period
         self.gains = np.asarray(gains, dtype=float)  # kappa of x, y and l theta
+        self.passes = bool(np.all(self.gains == 1.0))  # kappa = 1: the measurement itself
         self.last: np.ndarray | None = None
 
     def update(self, measured: np.ndarray) -> np.ndarray:
-        if self.last is None or np.all(self.gains == 1.0):
-            estimate = np.array(measured, dtype=float)
-        else:
+        estimate = np.array(measured, dtype=float)
+        if self.last is not None and not self.passes:
             prior = self.last[POSE] + 0.5 * self.sample_period * (self.last[RATES] + measured[RATES])
-            estimate = np.array(measured, dtype=float)
             estimate[POSE] = prior + self.gains * (measured[POSE] - prior)
         self.last = estimate
         return estimate

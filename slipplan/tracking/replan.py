@@ -124,8 +124,7 @@ def replan(problem: PlanningProblem, current: tuple[float, float], options: Plan
         return None, Replan(sample, effective, "kept", 0, current_error, current_error, peak, 0.0, False)
     start = time.perf_counter()
     result, status, reference, error, peak = robust_reference(problem, options, ts, hold)
-    again = limited_run(problem, options, torque_limit)
-    if peak > torque_limit and again is not None:
+    if peak > torque_limit and (again := limited_run(problem, options, torque_limit)) is not None:
         result, status, reference, error, peak = robust_reference(*again, ts, hold)
     wall = time.perf_counter() - start
     clear = reference is not None and clear_enough(clearance(reference.x[:, :2], problem.task), current_clear)

@@ -78,8 +78,9 @@ def _planned(problem, reference: SampledReference, tol: float) -> SampledReferen
     limit as a torque-limit task (:func:`slipplan.tracking.replan.limited_run`)."""
     limit = reference.problem.model.robot.torque_limit
     options = PlannerOptions(method="robust", tol=tol, simulation=reference.options)
-    new, again = _sampled(problem, options, reference), limited_run(problem, options, limit)
-    if new is not None and float(np.max(np.abs(new.u))) > limit and again is not None:
+    new = _sampled(problem, options, reference)
+    past = new is not None and float(np.max(np.abs(new.u))) > limit
+    if past and (again := limited_run(problem, options, limit)) is not None:
         new = _sampled(*again, reference)
     if new is None:
         return None
