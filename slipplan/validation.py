@@ -109,6 +109,7 @@ LIMITS: dict[str, Interval] = {
     "matrix.trials": Interval(1, 100, integer=True),
     "tracking.torque_limit": Interval(0.0, 1e4, lo_open=True),  # N m
     "tracking.dead_reckoning_sigma": Interval(0.0, 10.0, lo_open=True),  # m per sample
+    "tracking.slip_guard": Interval(0.0, 2.0, lo_open=True),  # a slip ratio: |s| <= 2 (traction.py)
     "truth.mass_factor": Interval(0.1, 10.0),
     "truth.c1_factor": Interval(0.1, 10.0),
     # a tracking controller's settings (controller.<field>): its module's BOUNDS

@@ -81,6 +81,7 @@ def loop_metrics(reference: SampledReference, loop, plant_p: np.ndarray, target=
         "torque_limit": float(loop.torque_limit),
         "saturated_s": float(np.count_nonzero(loop.saturated) * reference.sample_period),
         "saturated_share": float(np.mean(loop.saturated)) if loop.saturated.size else np.nan,
+        "guarded_share": float(np.mean(loop.guarded)) if loop.guarded.size else np.nan,
         "step_wall_median_ms": float(np.median(wall_ms)),
         "step_wall_p95_ms": float(np.percentile(wall_ms, 95)),
         "step_wall_max_ms": float(np.max(wall_ms)),

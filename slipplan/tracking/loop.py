@@ -2,7 +2,9 @@
 
 At each t_k = k Ts the controller receives the measured state (the true state plus the
 options' pose noise, its pose filtered on the exact rates: :mod:`slipplan.tracking.estimator`,
-``delay_samples`` late) and returns torques held over [t_k, t_k+1); the
+``delay_samples`` late) and returns torques held over [t_k, t_k+1), which the slip guard
+(:mod:`slipplan.tracking.traction`) may bring back to the reference's on a wheel that slips past
+every surface's peak; the
 plant (:mod:`slipplan.tracking.plant`) gives the state at t_k+1.  A true model given as a
 :class:`~slipplan.model.params.SlipModel` is integrated over the interval with the reference's
 integrator options (:func:`slipplan.simulation.sampled.held_step`: the tolerances, step budget and
@@ -31,6 +33,7 @@ from slipplan.tracking.estimator import pose_filter
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.plant import Plant, as_plant
 from slipplan.tracking.reference import SampledReference
+from slipplan.tracking.traction import slip_guard
 from slipplan.validation import require
 
 
@@ -50,6 +53,7 @@ class ClosedLoop:
     measured: np.ndarray  # (n, 10) what the controller was sent at each sample (slipplan.tracking.estimator)
     u: np.ndarray  # (n, 2) the torques applied over [t_k, t_k+1)
     saturated: np.ndarray  # (n,) bool: u_k was clipped to the torque limit
+    guarded: np.ndarray  # (n,) bool: the slip guard gave a wheel the reference's torque at t_k
     torque_limit: float  # [N m] the limit in force (:func:`torque_limit`)
     compute_s: np.ndarray  # (n,) the controller's wall time at each sample (a measurement only)
     integrals: dict[str, float]  # Table 3's four integrals over the run, on the true model
@@ -109,7 +113,8 @@ def closed_loop(
     x[0] = reference.problem.x0
     sent, u = np.empty((n, N_STATE)), np.empty((n, 2))
     estimator = pose_filter(options, p[P_HALF_AXLE], controller)
-    saturated, compute = np.zeros(n, dtype=bool), np.empty(n)
+    saturated, guards, compute = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), np.empty(n)
+    guard = slip_guard(options, reference, controller)
     totals = dict.fromkeys(INTEGRAL_NAMES, 0.0)
     limit = torque_limit(reference, options)
     status, message, reached = LoopStatus.completed, LoopStatus.completed.value, n
@@ -120,6 +125,7 @@ def closed_loop(
         start = time.perf_counter()
         wanted = np.asarray(controller.control(k, j, sent[j]), dtype=float)
         compute[k] = time.perf_counter() - start
+        wanted, guards[k] = guard.apply(wanted, k, j, sent[j])
         u[k] = np.clip(wanted, -limit, limit)
         saturated[k] = bool(np.any(u[k] != wanted))
         step = plant.step(u[k], ts)
@@ -137,6 +143,7 @@ def closed_loop(
         sent[:m],
         u[:m],
         saturated[:m],
+        guards[:m],
         limit,
         compute[:m],
         totals,

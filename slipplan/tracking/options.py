@@ -29,6 +29,9 @@ class TrackingOptions:
     pose_filter : whether the controllers see the pose filtered on the exact rates
         (:mod:`slipplan.tracking.estimator`) rather than as measured; with no noise they are one.
     dead_reckoning_sigma : sigma_p [m] per sample of the filter's prediction from the rates.
+    slip_guard : the longitudinal slip ratio past which (and past the reference's own) no correction
+        adds torque to a wheel in the direction of its slip (:mod:`slipplan.tracking.traction`);
+        None: no guard.  The default lies past the peak slip of every Table 2 surface.
     trials : how many trials a controller that learns across trials (``learning``) drives; trial
         j+1 drives a plan re-made on the model identified over trial j
         (:mod:`slipplan.tracking.trials`).  Other controllers drive one.
@@ -44,6 +47,7 @@ class TrackingOptions:
     trials: int = 1
     pose_filter: bool = True
     dead_reckoning_sigma: float = 1e-3
+    slip_guard: float | None = 0.5
 
     def __post_init__(self) -> None:
         if self.hold not in HOLDS:
@@ -53,8 +57,9 @@ class TrackingOptions:
         if not isinstance(self.pose_filter, bool):
             raise InvalidValue(f"tracking.pose_filter: must be true or false, got {self.pose_filter!r}")
         check("tracking.dead_reckoning_sigma", self.dead_reckoning_sigma)
-        if self.torque_limit is not None:
-            check("tracking.torque_limit", self.torque_limit)
+        for key in ("torque_limit", "slip_guard"):
+            if getattr(self, key) is not None:
+                check(f"tracking.{key}", getattr(self, key))
 
     @property
     def noisy(self) -> bool:

@@ -31,10 +31,10 @@ At each sample t_k, with the state measured at t_j (j <= k):
    ends as close as it can rather than let nmpc chase a target out of reach.  At most ``max_replans``
    start, none with less than ``min_horizon`` s left, none within ``window`` samples of the last.
 
-It filters the measured pose itself (``filters_pose``: the loop sends it as measured): pose = prediction
-+ ``pose_gain`` (measured - prediction), the prediction the learned model's held step from the last
-filtered state (the rates are exact).  The identification is given the filtered states with the heading
-dead-reckoned from the plan's start (the trapezoid of the exact l theta_dot).
+It filters the measured pose itself (``filters_pose``: the loop sends it as measured; its torques follow
+its own re-plans, so the loop's slip guard leaves them alone: ``follows_reference``): pose = prediction
++ ``pose_gain`` (measured - prediction), the learned model's held step from the last filtered state.
+The identification is given these states, the heading dead-reckoned from the start (trapezoid of l theta_dot).
 
 Every re-plan is recorded in ``replans`` and the estimate at every sample in ``estimates``.
 """
@@ -109,7 +109,7 @@ class _Pending:
 
 
 class Controller:
-    filters_pose = True  # on its nominal model (_filtered): the loop sends it the pose as measured
+    filters_pose, follows_reference = True, False  # the module docstring's last paragraph
 
     def __init__(self, reference, settings: Settings = Settings()) -> None:
         self.reference, self.settings = reference, settings
