@@ -1,9 +1,10 @@
 """The slip guard: no correction adds torque to a wheel that already slips past every surface's peak.
 
-Past its peak slip a Burckhardt curve (Eq. 4) falls (c3 > 0) or stays flat (ice, c3 = 0): more
-torque on a wheel that slips that much spins it faster (or, braking, locks it harder) and buys no
-force.  A feedback law that meets a lagging robot with more torque there drives the wheel to the
-motors' limit and keeps it there.  The guard measures each wheel's longitudinal slip ratio,
+Past its peak slip the friction stays at its peak (the model's ``saturate`` tail; Eq. 4 itself
+falls, and ice's curve only nears c1): more torque on a wheel that slips that much spins it faster
+(or, braking, locks it harder) and buys no force.  A feedback law that meets a lagging robot with
+more torque there drives the wheel to the motors' limit and keeps it there.  The guard measures
+each wheel's longitudinal slip ratio,
 
     s_i = (r phi_dot_i - v_i) / max(|r phi_dot_i|, |v_i|, V_FLOOR),
 
