@@ -190,6 +190,7 @@ def test_fig3s_own_order_2_basis_cannot_keep_0_6_n_m_and_the_status_says_by_how_
     )
     assert broken and float(broken[1]) > 0.6
     assert "it may be out of this basis's reach: raise basis.order" in res.message
+    assert "The stored plan: torque_limit: |u| 0.635 N m" in res.message  # docs/planner.md quotes it
 
 
 def test_a_torque_limit_too_low_to_reach_the_target_is_infeasible_in_one_line():
