@@ -78,6 +78,7 @@ BOUNDS = {
 @dataclass(frozen=True)
 class Settings(nmpc.Settings):
     tail_samples: int = 0  # nmpc's held tail off: near T it asks for torques past the motors' limit
+    trust_radius: float = 0.3  # nmpc's steps on the learned model, |d| <= 0.3 max(|lambda|, 1): cautious
     window: int = 4
     memory: int = 8
     excitation: float = 1e-12
@@ -126,8 +127,7 @@ class Controller:
         self.measured: dict[int, np.ndarray] = {}  # sample -> the filtered state
         self.reckoned, self.heading = {}, {}  # ... with the dead-reckoned heading; that heading
         self.applied = np.zeros((n, 2))
-        self.pending: _Pending | None = None
-        self.replans: list[replanning.Replan] = []
+        self.pending, self.replans = None, []  # the re-plan under way (a _Pending); every Replan started
         self.committed: list[np.ndarray] = []  # per re-plan: the torques applied until it took effect
         self.switches: list[int] = []  # the samples where a new plan's torques were first applied
         self.estimates: list = []  # the estimate at each sample
