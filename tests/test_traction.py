@@ -44,17 +44,22 @@ def test_the_default_guard_lies_past_every_table_2_surfaces_peak_slip():
     assert 0.39 < max(finite) < TrackingOptions().slip_guard
 
 
+def on_states(wanted, x, x_ref, slip_guard, u_ref=np.array([1.0, 1.0])):
+    """:func:`guarded` of the slip ratios of the measured state x and the reference's x_ref."""
+    return guarded(np.asarray(wanted), u_ref, slip_ratios(x, P), slip_ratios(x_ref, P), slip_guard)
+
+
 def test_a_wheel_slipping_past_the_guard_gets_the_reference_torque_only_where_asked_for_more():
-    x, x_ref, u_ref = state(3.6, 0.8), state(1.2, 0.8), np.array([1.0, 1.0])  # wheel 1 at s = 2/3
-    u, which = guarded(np.array([2.5, 2.5]), u_ref, x, x_ref, P, 0.5)
+    x, x_ref = state(3.6, 0.8), state(1.2, 0.8)  # wheel 1 at s = 2/3, the reference torques 1 N m
+    u, which = on_states(np.array([2.5, 2.5]), x, x_ref, 0.5)
     assert u.tolist() == [1.0, 2.5] and which.tolist() == [True, False]
     less = np.array([0.4, 2.5])  # a correction against the slip passes
-    assert guarded(less, u_ref, x, x_ref, P, 0.5)[0].tolist() == less.tolist()
-    assert not guarded(np.array([2.5, 2.5]), u_ref, x, x_ref, P, 0.7)[1].any()  # below the guard
-    assert not guarded(np.array([2.5, 2.5]), u_ref, x, x, P, 0.5)[1].any()  # the plan slips as much
+    assert on_states(less, x, x_ref, 0.5)[0].tolist() == less.tolist()
+    assert not on_states(np.array([2.5, 2.5]), x, x_ref, 0.7)[1].any()  # below the guard
+    assert not on_states(np.array([2.5, 2.5]), x, x, 0.5)[1].any()  # the plan slips as much
     locked = state(0.0, 0.8)  # wheel 1 locked: more braking torque is held back, less is not
-    assert guarded(np.array([-2.0, 1.0]), u_ref, locked, x_ref, P, 0.5)[0].tolist() == [1.0, 1.0]
-    assert guarded(np.array([2.0, 1.0]), u_ref, locked, x_ref, P, 0.5)[0].tolist() == [2.0, 1.0]
+    assert on_states(np.array([-2.0, 1.0]), locked, x_ref, 0.5)[0].tolist() == [1.0, 1.0]
+    assert on_states(np.array([2.0, 1.0]), locked, x_ref, 0.5)[0].tolist() == [2.0, 1.0]
 
 
 @pytest.mark.parametrize("mismatch", [Mismatch(), Mismatch(mass_factor=1.1), Mismatch(surface="asphalt_wet")])

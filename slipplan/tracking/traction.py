@@ -34,32 +34,32 @@ def slip_ratios(x: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def guarded(
-    wanted: np.ndarray, u_ref: np.ndarray, x: np.ndarray, x_ref: np.ndarray, p: np.ndarray, slip_guard: float
+    wanted: np.ndarray, u_ref: np.ndarray, s: np.ndarray, s_ref: np.ndarray, slip_guard: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(the torques, which wheels were guarded): ``wanted`` with each wheel that slips past
-    ``slip_guard`` and the reference's slip, and is asked for more than the reference's torque in the
-    direction of its slip, given ``u_ref`` instead.  x is the measured state, x_ref the reference's at
-    the same sample, p the nominal model's parameters."""
-    s, s_ref = slip_ratios(x, p), slip_ratios(x_ref, p)
+    """(the torques, which wheels were guarded): ``wanted`` with each wheel whose measured slip ratio
+    ``s`` is past ``slip_guard`` and the reference's ``s_ref`` (:func:`slip_ratios`), and that is asked
+    for more than the reference's torque ``u_ref`` in the direction of its slip, given ``u_ref``."""
     slipping = np.abs(s) > np.maximum(np.abs(s_ref), slip_guard)
     guard = slipping & ((wanted - u_ref) * s > 0)
     return np.where(guard, u_ref, wanted), guard
 
 
 class SlipGuard:
-    """:func:`guarded` at each sample of a closed loop on ``reference`` (``slip_guard`` None: off)."""
+    """:func:`guarded` at each sample of a closed loop on ``reference`` (``slip_guard`` None: off);
+    the reference's slip ratios are computed once, for every sample."""
 
     def __init__(self, reference, slip_guard: float | None) -> None:
         self.reference, self.slip_guard = reference, slip_guard
         self.p = reference.problem.model.pack()
+        self.reference_slips = None if slip_guard is None else [slip_ratios(x, self.p) for x in reference.x]
 
     def apply(self, wanted: np.ndarray, k: int, j: int, measured: np.ndarray) -> tuple[np.ndarray, bool]:
         """(the torques for [t_k, t_k+1), whether a wheel was guarded) from the controller's ``wanted``
         and the state ``measured`` at t_j it was sent."""
         if self.slip_guard is None:
             return wanted, False
-        ref = self.reference
-        u, wheels = guarded(wanted, ref.u[k], measured, ref.x[j], self.p, self.slip_guard)
+        s = slip_ratios(measured, self.p)
+        u, wheels = guarded(wanted, self.reference.u[k], s, self.reference_slips[j], self.slip_guard)
         return u, bool(np.any(wheels))
 
 
