@@ -174,6 +174,7 @@ ODD = [
     ("plan=fig3 tracking.slip_guard=0", 2),
     ("plan=fig3 tracking.slip_guard=2.5", 2),
     ("plan=fig3 tracking.slip_guard=abc", 2),
+    ("plan=fig3 tracking.slip_guard=nan", 2),
     ("plan=fig3 tracking.foo=1", 2),
     ("plan=fig3 tracking=5", 2),
     ("plan=fig3 truth.surface=gravel", 2),
