@@ -13,6 +13,7 @@ from slipplan.model.surfaces import SURFACES
 from slipplan.planning.planner import plan
 from slipplan.simulation.sampled import held_step
 from slipplan.tracking.loop import LoopStatus, closed_loop
+from slipplan.tracking.mujoco.mjcf import WHEEL_MASS
 from slipplan.tracking.mujoco.options import MujocoOptions
 from slipplan.tracking.mujoco.plant import MujocoPlant
 from slipplan.tracking.mujoco.state import from_x, to_x
@@ -72,9 +73,42 @@ def test_the_mjcf_robot_has_the_robot_configs_mass_and_wheel_inertia():
     m = mujoco.MjModel.from_xml_string(mj.xml)
     robot = SlipModel().robot
     assert m.body_subtreemass[m.body("chassis").id] == pytest.approx(robot.mass, rel=1e-12)
-    for wheel in ("wheel1", "wheel2"):
-        assert m.body_inertia[m.body(wheel).id][1] == pytest.approx(robot.wheel_inertia, rel=1e-12)
+    for wheel in ("wheel1", "wheel2"):  # about the axle: the wheel's disc and the motor's armature
+        own, armature = m.body_inertia[m.body(wheel).id][1], m.dof_armature[m.joint(wheel).dofadr[0]]
+        assert own == pytest.approx(WHEEL_MASS * robot.wheel_radius**2 / 2.0, rel=1e-12)
+        assert own + armature == pytest.approx(robot.wheel_inertia, rel=1e-12)
     assert (m.nq, m.nv, m.nu) == (9, 8, 2)
+
+
+def wheel_loads(mj: MujocoPlant) -> dict[str, float]:
+    """The normal force [N] of each wheel's contact in MuJoCo's current state."""
+    import mujoco
+
+    m, d, force, loads = mj._m, mj._d, np.zeros(6), {}
+    for i in range(d.ncon):
+        body = m.body(m.geom_bodyid[d.contact[i].geom2]).name
+        mujoco.mj_contactForce(m, d, i, force)
+        loads[body] = force[0]
+    return loads
+
+
+def test_only_the_wheels_own_discs_move_load_between_them_in_a_turn():
+    """Driving a left turn at 2.6 m/s (3.8 rad/s) on dry asphalt, the wheels' spin and the chassis' yaw
+    put a gyroscopic moment on the chassis that moves load from one wheel to the other.  It is the
+    wheel discs' alone, |N1 - N2| = I_disc (phi_dot_1 + phi_dot_2) theta_dot / l: the rest of I_w, the
+    motors' armature, spins no body (with all of I_w in the wheels the difference is 15x, 37 % of
+    the weight)."""
+    robot = SlipModel().robot
+    mj = MujocoPlant(SlipModel())
+    mj.start(np.zeros(10))
+    for _ in range(40):
+        x = mj.step(np.array([1.0, 0.6]), 0.05).x
+    loads = wheel_loads(mj)
+    disc = WHEEL_MASS * robot.wheel_radius**2 / 2.0
+    theta_dot, spin = x[7] / robot.half_axle, (x[8] + x[9]) / robot.wheel_radius
+    assert np.hypot(x[5], x[6]) > 2.5 and theta_dot > 3.5
+    gyroscopic = disc * spin * theta_dot / robot.half_axle
+    assert abs(loads["wheel1"] - loads["wheel2"]) == pytest.approx(gyroscopic, rel=0.1)
 
 
 def test_mujoco_and_slipplan_agree_on_the_straight_line_acceleration_under_equal_torques():
@@ -197,9 +231,10 @@ def largest_lift(plant: MujocoPlant, u, seconds: float = 0.4) -> float:
 
 def test_wheels_sliding_fast_in_mujoco_lift_the_robot_and_rolling_ones_do_not():
     """MuJoCo's convex contact makes a sliding contact move along its normal: a wheel spinning on snow
-    (3 N m) hops the robot by millimetres; rolling under gentle torques on dry asphalt leaves it down."""
+    (3 N m for 1 s) hops the robot by millimetres; rolling under gentle torques on dry asphalt leaves it
+    down."""
     snow = MujocoPlant(dataclasses.replace(SlipModel(), surface=SURFACES["snow"]))
-    assert largest_lift(snow, (3.0, 3.0)) > 1e-3
+    assert largest_lift(snow, (3.0, 3.0), seconds=1.0) > 1e-3
     assert largest_lift(plant(), (GENTLE, GENTLE)) < 1e-6
 
 

@@ -4,14 +4,18 @@ The chassis is the free body whose frame origin is the axle midpoint (x, y of sl
 x axis forward and y axis to the left; wheel 1 (right) hangs at y = -l, wheel 2 (left) at +l, each
 on a hinge about the chassis' y axis, so that a positive angle and a positive torque roll it
 forward (rphi_i of w, u_i of Eq. 9).  Each wheel is a thin ellipsoid of radius r: one contact
-point, which resists no yaw of its own.  The rear caster is a frictionless sphere (its
-priority makes its condim 1, no friction, the contact's), and so is the front skid, ``SKID_GAP``
-above the floor, which catches the chassis when a braking torque pitches it forward.  The totals
-match slipplan's model: the mass m, the yaw inertia I about the vertical through the centre of mass
-and each wheel's I_w about its axle.  The centre of mass lies at ground height, so that no
-acceleration moves load between the wheels and the caster (slipplan's F_Z is constant), and
-``caster_load`` of the caster's distance behind the axle, so that the caster carries that share of
-the weight.
+point, which resists no yaw of its own.  A wheel's I_w about its axle is its own body's, a thin disc
+of ``WHEEL_MASS`` (:func:`wheel_split`), plus the hinge's ``armature``, the rest: the inertia of the
+geared motor's rotor as the wheel feels it, which adds to the wheel's inertia about its axle but
+spins no body, so it exerts no gyroscopic moment on the turning chassis (a rotor spinning at N times
+the wheel's speed has 1/N of the wheel's angular momentum for the same reflected inertia).  The
+rear caster is a frictionless sphere (its priority makes its condim 1, no friction, the
+contact's), and so is the front skid, ``SKID_GAP`` above the floor, which catches the chassis when
+a braking torque pitches it forward.  The totals match slipplan's model: the mass m, the yaw
+inertia I about the vertical through the centre of mass and each wheel's I_w about its axle (body
+and armature).  The centre of mass lies at ground height, so that no acceleration moves load
+between the wheels and the caster (slipplan's F_Z is constant), and ``caster_load`` of the
+caster's distance behind the axle, so that the caster carries that share of the weight.
 """
 
 from __future__ import annotations
@@ -28,18 +32,25 @@ SKID_GAP = 0.005  # m above the floor at rest: it carries load only when the cha
 JOINTS = ("chassis", "wheel1", "wheel2")  # the free joint, then wheel 1 (right), wheel 2 (left)
 
 
+def wheel_split(robot: Robot) -> tuple[float, float]:
+    """(the wheel body's inertia about its axle, the hinge's armature) [kg m^2]: a thin disc of
+    ``WHEEL_MASS`` and radius r (or all of I_w, where I_w is smaller), and the rest of I_w."""
+    disc = min(robot.wheel_inertia, WHEEL_MASS * robot.wheel_radius**2 / 2.0)
+    return disc, robot.wheel_inertia - disc
+
+
 def chassis_inertial(robot: Robot, options: MujocoOptions) -> tuple[float, tuple, tuple]:
     """(mass, centre of mass in the chassis frame, diagonal inertia) of the chassis without its wheels.
 
     The whole robot's centre of mass is at (-caster_load d, 0, -r) (ground height); its yaw inertia
-    about the vertical through it is I: the wheels' masses at (0, +-l, 0) and their I_w / 2 about
-    the vertical (a thin disc) are subtracted.
+    about the vertical through it is I: the wheels' masses at (0, +-l, 0) and their bodies' inertia
+    about the vertical (half a thin disc's about its axle, :func:`wheel_split`) are subtracted.
     """
     m, r, l = robot.mass, robot.wheel_radius, robot.half_axle
     mc = m - 2.0 * WHEEL_MASS
     com = (-options.caster_load * CASTER_DISTANCE, 0.0, -r)
     chassis_com = (m * com[0] / mc, 0.0, m * com[2] / mc)  # the wheels' centres are at x = z = 0
-    wheels_yaw = 2.0 * (WHEEL_MASS * (l * l + com[0] ** 2) + robot.wheel_inertia / 2.0)
+    wheels_yaw = 2.0 * (WHEEL_MASS * (l * l + com[0] ** 2) + wheel_split(robot)[0] / 2.0)
     izz = robot.inertia - wheels_yaw - mc * (chassis_com[0] - com[0]) ** 2
     if izz <= 0.0:
         raise ValueError(f"robot.inertia: {robot.inertia:g} kg m^2 is less than its wheels' share")
@@ -48,7 +59,8 @@ def chassis_inertial(robot: Robot, options: MujocoOptions) -> tuple[float, tuple
 
 def pioneer_mjcf(robot: Robot, mu: float, options: MujocoOptions) -> str:
     """The MJCF document of ``robot`` on a floor of sliding friction ``mu``."""
-    r, l, iw = robot.wheel_radius, robot.half_axle, robot.wheel_inertia
+    r, l = robot.wheel_radius, robot.half_axle
+    disc, armature = wheel_split(robot)
     mc, (cx, _, cz), (ixx, iyy, izz) = chassis_inertial(robot, options)
     solimp = " ".join(map(repr, options.solimp))
     sol = f'solref="{options.solref[0]!r} {options.solref[1]!r}" solimp="{solimp}"'
@@ -56,8 +68,8 @@ def pioneer_mjcf(robot: Robot, mu: float, options: MujocoOptions) -> str:
     wheels = "".join(
         f"""
       <body name="{name}" pos="0 {y!r} 0">
-        <joint name="{name}" type="hinge" axis="0 1 0"/>
-        <inertial pos="0 0 0" mass="{WHEEL_MASS!r}" diaginertia="{iw / 2!r} {iw!r} {iw / 2!r}"/>
+        <joint name="{name}" type="hinge" axis="0 1 0" armature="{armature!r}"/>
+        <inertial pos="0 0 0" mass="{WHEEL_MASS!r}" diaginertia="{disc / 2!r} {disc!r} {disc / 2!r}"/>
         <geom type="ellipsoid" size="{r!r} {WHEEL_HALF_WIDTH!r} {r!r}" mass="0" {contact}/>
       </body>"""
         for name, y in (("wheel1", -l), ("wheel2", l))
