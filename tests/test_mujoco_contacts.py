@@ -1,0 +1,47 @@
+"""scripts/mujoco_contacts.py: the wheels' contact forces in MuJoCo, as docs/tracking.md quotes them."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slipplan.model.params import SlipModel
+from slipplan.model.surfaces import SURFACES
+
+pytest.importorskip("mujoco")
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "mujoco_contacts.py"
+
+
+def script():
+    spec = importlib.util.spec_from_file_location("mujoco_contacts", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_rolling_wheels_slide_never_and_carry_the_robots_weight():
+    """Gentle equal torques on dry asphalt: no wheel slides, and the two carry m g between them."""
+    from slipplan.tracking.mujoco.plant import MujocoPlant
+
+    c = script().contacts(MujocoPlant(SlipModel()), np.zeros(10), np.full((10, 2), 0.2), 0.05)
+    weight = SlipModel().robot.mass * script().GRAVITY
+    assert math.isnan(c["first_slide_s"])
+    assert c["lowest_load_n"] == pytest.approx(weight, rel=0.01)
+    assert c["largest_normal_n"] == pytest.approx(weight / 2, rel=0.05)
+
+
+def test_wheels_spun_on_snow_slide_at_once_and_strike_the_floor_with_many_times_the_weight():
+    """3 N m on snow for 1 s: the wheels slide from the first interval, and while they hop their
+    contacts strike the floor with more than twice the robot's weight."""
+    from slipplan.tracking.mujoco.plant import MujocoPlant
+
+    snow = MujocoPlant(dataclasses.replace(SlipModel(), surface=SURFACES["snow"]))
+    c = script().contacts(snow, np.zeros(10), np.full((20, 2), 3.0), 0.05)
+    assert c["first_slide_s"] <= 0.05
+    assert c["largest_normal_n"] > 2 * SlipModel().robot.mass * script().GRAVITY
