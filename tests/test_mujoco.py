@@ -96,8 +96,8 @@ def test_only_the_wheels_own_discs_move_load_between_them_in_a_turn():
     """Driving a left turn at 2.6 m/s (3.8 rad/s) on dry asphalt, the wheels' spin and the chassis' yaw
     put a gyroscopic moment on the chassis that moves load from one wheel to the other.  It is the
     wheel discs' alone, |N1 - N2| = I_disc (phi_dot_1 + phi_dot_2) theta_dot / l: the rest of I_w, the
-    motors' armature, spins no body (with all of I_w in the wheels the difference is 15x, 37 % of
-    the weight)."""
+    motors' armature, spins no body (with all of I_w in the wheels the formula gives 15x as much,
+    35 % of the weight)."""
     robot = SlipModel().robot
     mj = MujocoPlant(SlipModel())
     mj.start(np.zeros(10))
