@@ -24,6 +24,7 @@ from slipplan.tracking.mujoco.options import MujocoOptions
 from slipplan.tracking.mujoco.plant import MujocoPlant
 from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.reference import sample_plan
+from slipplan.validation import InvalidValue
 
 GRAVITY = 9.81
 SLIDING = (
@@ -76,11 +77,15 @@ def main() -> None:
     parser.add_argument("plan", help="a paper experiment (fig5, table3_2a, ...) or a stored run directory")
     parser.add_argument("--timestep", type=float, default=MujocoOptions().timestep, help="MuJoCo's step [s]")
     args = parser.parse_args()
-    spec, lam, _ = load_plan(find_plan(args.plan))
-    problem, options = spec.problem, TrackingOptions()
-    reference = sample_plan(limited_problem(problem, options), lam, options.sample_period, options.hold)
-    plant = MujocoPlant(problem.model, MujocoOptions(timestep=args.timestep))
-    c = contacts(plant, problem.x0, reference.u, options.sample_period)
+    try:
+        mujoco_options = MujocoOptions(timestep=args.timestep)  # a bad one is told before the plan is read
+        spec, lam, _ = load_plan(find_plan(args.plan))
+        problem, options = spec.problem, TrackingOptions()
+        reference = sample_plan(limited_problem(problem, options), lam, options.sample_period, options.hold)
+        plant = MujocoPlant(problem.model, mujoco_options)
+        c = contacts(plant, problem.x0, reference.u, options.sample_period)
+    except InvalidValue as error:  # a plan that is not there, a time step that does not divide Ts
+        parser.error(str(error))
     weight = problem.model.robot.mass * GRAVITY
     miss = np.hypot(*(output(c["x_end"], problem.model.pack())[:2] - problem.target[:2]))
     slide = "no wheel slides"

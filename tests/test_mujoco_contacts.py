@@ -45,3 +45,15 @@ def test_wheels_spun_on_snow_slide_at_once_and_strike_the_floor_with_many_times_
     c = script().contacts(snow, np.zeros(10), np.full((20, 2), 3.0), 0.05)
     assert c["first_slide_s"] <= 0.05
     assert c["largest_normal_n"] > 2 * SlipModel().robot.mass * script().GRAVITY
+
+
+@pytest.mark.parametrize("args", [["fig99"], ["fig3", "--timestep", "nan"], ["fig3", "--timestep", "1"]])
+def test_a_plan_that_is_not_there_or_a_bad_time_step_exits_2_with_its_name(args):
+    """Neither needs a stored plan: the time step is checked before the plan is read."""
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True)
+    assert run.returncode == 2
+    assert ("plan:" if args == ["fig99"] else "truth.mujoco.timestep") in run.stderr
+    assert "Traceback" not in run.stderr
