@@ -182,6 +182,21 @@ def test_the_trial_errors_fall_on_a_mass_mismatch(fig3_reference):
     assert errors[1] < 1e-5
 
 
+def test_every_later_trial_believes_the_peak_friction_the_task_was_planned_for(fig3_reference):
+    """Fig. 3's plan (dry asphalt, peak 1.17) on the ground with c1 20 % down: trials 2 and 3 are planned
+    on models identified over the trial before, with the true peak, while the peak their identification
+    falls back to where the intervals do not show it stays the first plan's (trials.py's docstring)."""
+    truth = true_model(fig3_reference.problem.model, Mismatch(c1_factor=0.8))
+    planned = fig3_reference.problem.model.surface.peak_friction
+    reference, true_peak = fig3_reference, truth.surface.peak_friction
+    for _ in range(2):
+        loop = closed_loop(reference, open_loop.Controller(reference), truth, TrackingOptions())
+        reference = next_reference(reference, loop, 1e-4)
+        assert reference.problem.model.surface.peak_friction == pytest.approx(true_peak, rel=0.02)
+        assert reference.planned_peak == planned
+        assert learning.Controller(reference).identifier.believed_peak == planned
+
+
 def test_the_learning_controller_never_applies_more_than_the_robots_torque_limit(fig3_reference):
     robot = dataclasses.replace(fig3_reference.problem.model.robot, torque_limit=0.8)
     model = dataclasses.replace(fig3_reference.problem.model, robot=robot)

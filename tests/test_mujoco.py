@@ -270,6 +270,54 @@ def test_the_learning_controllers_identified_peak_friction_stays_within_its_boun
     assert estimates[-1].c1 * estimates[-1].c2 > 2.0 * steepest
 
 
+def test_where_mujoco_hides_the_peak_a_later_trial_may_identify_up_to_the_peak_the_task_was_planned_for(
+    fig3, fig3_options
+):
+    """A later trial's nominal model is the one identified over the trial before, whose peak friction
+    can be too low (fitted while MuJoCo's wheels chatter).  Fig. 3's plan driven open loop in MuJoCo
+    on dry asphalt, identified from a nominal model of half its peak (0.585): where the intervals do
+    not show the peak it stays within the nominal's by default, and within the peak the task was
+    planned for (1.17) when that is the believed one, which it then reaches within 1 %."""
+    from slipplan.model.surfaces import Surface
+    from slipplan.tracking.controllers import open_loop
+    from slipplan.tracking.identification import Identifier, Interval
+
+    lam = plan(fig3, fig3_options, n_output=0).lam
+    reference = sample_plan(fig3, lam, 0.05, tol=fig3_options.tol, options=fig3_options.simulation)
+    loop = closed_loop(reference, open_loop.Controller(reference), MujocoPlant(fig3.model), TrackingOptions())
+    s = fig3.model.surface
+    low = dataclasses.replace(fig3.model, surface=Surface("half", s.c1 / 2, s.c2, s.c3 / 2))
+    peaks = {}
+    for believed in (None, s.peak_friction):
+        identifier = Identifier(low, 0.05, reference.options, 4, 1e-12, 8, believed_peak=believed)
+        intervals = (Interval(loop.x[k - 1], loop.u[k - 1], loop.x[k]) for k in range(1, loop.u.shape[0]))
+        peaks[believed] = [identifier.update(interval).peak_friction for interval in intervals]
+    assert max(peaks[None]) <= low.surface.peak_friction + 1e-12
+    assert max(peaks[s.peak_friction]) <= s.peak_friction + 1e-12
+    assert peaks[s.peak_friction][-1] == pytest.approx(s.peak_friction, rel=0.01)
+
+
+@pytest.mark.e2e
+def test_in_mujoco_each_trial_on_table3_2a_ends_closer_than_the_one_before():
+    """Table 3's 2(a) plan drives both wheels to the friction limit for its last half second, where
+    MuJoCo's wheels chatter and the peak identified over the trial falls well below the floor's 0.80.
+    Trial 2 is planned on that model; its own identification may find the floor's peak again (the
+    plan's, the believed one), so it does not lose what trial 1 reached.  How much closer each
+    trial ends moves with the machine's floating-point rounding (docs/tracking.md: measured 4.2, 3.2,
+    2.3 cm with OpenBLAS's Haswell kernels and 4.4, 3.0, 1.6 cm with its Prescott ones); each
+    step is a centimetre, and that it is a step closer does not move."""
+    from slipplan.tracking.controllers import learning
+    from slipplan.tracking.trials import end_error, trial_loops
+
+    problem, options = paper_problem("table3_2a")
+    lam = plan(problem, options, n_output=0).lam
+    reference = sample_plan(problem, lam, 0.05, tol=options.tol, options=options.simulation)
+    out = trial_loops(reference, learning.Controller, MujocoPlant(problem.model), TrackingOptions(trials=3),
+                      options.tol)  # fmt: skip
+    errors = [end_error(problem.target, loop, problem.model) for *_, loop in out]
+    assert len(errors) == 3 and errors[0] > errors[1] > errors[2]
+
+
 def test_nothing_but_the_mujoco_plant_imports_mujoco_and_without_it_the_choice_fails_by_its_key(monkeypatch):
     import subprocess
     import sys

@@ -25,9 +25,10 @@ is speeds(x_j) minus the predicted speeds.
     :data:`K_S_RANGE`.  Where the wheels roll without creep (MuJoCo's Coulomb contact below mu) the
     intervals ask for an ever steeper curve, kappa gamma c1 c2, and say nothing of its peak: the
     steepness goes to gamma (a stiffer contact, not a grippier one), and once a fit would put the
-    peak at ``peak_friction_max`` it is solved, from then on, with the peak at most the nominal
-    surface's (the plan's): the intervals have not shown the peak, and the one the plan was made
-    for is the one there is reason to believe.  It is
+    peak at ``peak_friction_max`` it is solved, from then on, with the peak at most
+    ``believed_peak`` (by default the nominal surface's, the plan's; in a later trial the first
+    trial's plan's, not the peak the trial before identified): the intervals have not shown the
+    peak, and the one the task was planned for is the one there is reason to believe.  It is
     fitted twice: over the bank's window, where each new interval is linearised, and over the last
     ``memory`` intervals, which is the estimate.
 
@@ -157,11 +158,11 @@ def _curve_packed(model: SlipModel):
     return packed
 
 
-def _curve_bounds(model: SlipModel, peak_friction_max: float, nominal_peak: float):
+def _curve_bounds(model: SlipModel, peak_friction_max: float, believed_peak: float):
     """(lo, hi, unobserved): the bounds of theta = log (kappa, gamma, mass, k_s factor) on ``model``'s
     surface: the ranges of the module docstring, kappa c1 at most ``peak_friction_max``, and inside
     the limits of a surface's c1, c2, c3 (with a margin for the forward differences); unobserved: the
-    same with kappa c1 at most ``nominal_peak``."""
+    same with kappa c1 at most ``believed_peak``."""
     s, k_s = model.surface, model.lateral_attenuation
     room = [LIMITS["surface.c1"].hi / s.c1, LIMITS["surface.c3"].hi / s.c3 if s.c3 else math.inf,
             peak_friction_max / s.c1]  # fmt: skip
@@ -171,7 +172,7 @@ def _curve_bounds(model: SlipModel, peak_friction_max: float, nominal_peak: floa
     lo = np.array([low, low, math.log(MASS_RANGE[0]), math.log(K_S_RANGE[0] / k_s)])
     hi = np.array([kappa, gamma, math.log(MASS_RANGE[1]), math.log(K_S_RANGE[1] / k_s)])
     cautious = hi.copy()
-    cautious[0] = min(kappa, math.log(nominal_peak / s.c1))
+    cautious[0] = min(kappa, math.log(believed_peak / s.c1))
     return lo, hi, (np.minimum(lo, cautious), cautious)
 
 
@@ -180,10 +181,12 @@ class Identifier:
 
     def __init__(self, nominal: SlipModel, ts: float, options: IntegratorOptions, window: int,
                  excitation: float, memory: int,
-                 peak_friction_max: float = PEAK_FRICTION_MAX) -> None:  # fmt: skip
+                 peak_friction_max: float = PEAK_FRICTION_MAX,
+                 believed_peak: float | None = None) -> None:  # fmt: skip
         self.ts, self.options, self.window, self.excitation = ts, options, window, excitation
         self.memory, self.peak_friction_max = memory, peak_friction_max
-        self.nominal_peak = min(nominal.surface.peak_friction, peak_friction_max)
+        believed = nominal.surface.peak_friction if believed_peak is None else believed_peak
+        self.believed_peak = min(believed, peak_friction_max)
         self.names = tuple(SURFACES)
         self.models = [dataclasses.replace(nominal, surface=SURFACES[n]) for n in self.names]
         self.packed = [_mass_packed(m) for m in self.models]
@@ -245,7 +248,7 @@ class Identifier:
     def _start_curve(self, i: int) -> bool:
         """(b) afresh from surface i: the whole window linearised at the bank's mass."""
         prior = np.array([0.0, 0.0, math.log(self.bank[i].theta[0]), 0.0])
-        bounds = _curve_bounds(self.models[i], self.peak_friction_max, self.nominal_peak)
+        bounds = _curve_bounds(self.models[i], self.peak_friction_max, self.believed_peak)
         curve, remembered = WindowFit(self.window, prior, *bounds), WindowFit(self.memory, prior, *bounds)
         if not all(self._refine(i, curve, remembered, interval) is not None for interval in self.intervals):
             return False

@@ -42,6 +42,9 @@ class SampledReference:
     terminal_error: float  # |y(T) - y_d| of the sampled nominal trajectory
     corrections: int  # Gauss-Newton steps taken by the "corrected" hold
     options: IntegratorOptions
+    #: the peak friction of the surface the task's first plan was made for (a later trial's reference,
+    #: re-planned on an identified model: :mod:`slipplan.tracking.trials`); None: problem.model's
+    believed_peak: float | None = None
 
     @property
     def n_samples(self) -> int:
@@ -51,6 +54,12 @@ class SampledReference:
     def sample_period(self) -> float:
         """Ts = t_1 (exactly the ``tracking.sample_period`` the grid was built from)."""
         return float(self.t[1])
+
+    @property
+    def planned_peak(self) -> float:
+        """The peak friction there is reason to believe the ground has: :attr:`believed_peak`, or the
+        peak of the surface the plan was made on."""
+        return self.problem.model.surface.peak_friction if self.believed_peak is None else self.believed_peak
 
 
 def sample_count(horizon: float, sample_period: float) -> int:

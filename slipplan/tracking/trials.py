@@ -6,7 +6,11 @@ interval.  Trial j+1 drives a plan re-made from the start on that model: the rob
 x0 to the target in the plan's basis with the plan's constraint tasks (its discs:
 :mod:`slipplan.tracking.constraints`), warm-started from trial j's plan, brought to the sample grid
 with the same hold.  A controller that learns within a trial (``learning``) starts trial j+1 with
-the identified model as its nominal one.
+the identified model as its nominal one.  The peak friction an identification falls back to where
+its intervals do not show the peak (:mod:`slipplan.tracking.identification`) stays the first
+trial's plan's in every trial (the re-made reference's ``believed_peak``), not the one identified
+over the trial before: a trial whose wheels slide in MuJoCo can identify less friction than the
+floor gives, and a later trial must be able to find it again.
 A re-plan past the torque limit is planned again with the limit as a torque-limit task.
 If the re-plan does not converge within the torque limit, it is tried again from the task's own
 lambda0, and if that fails too, trial j+1 drives trial j's plan again.
@@ -45,7 +49,8 @@ def identified_model(reference: SampledReference, loop, named=None):
     if n < 2:
         return None
     nominal = reference.problem.model
-    identifier = Identifier(nominal, reference.sample_period, reference.options, n - 1, EXCITATION, n - 1)
+    identifier = Identifier(nominal, reference.sample_period, reference.options, n - 1, EXCITATION, n - 1,
+                            believed_peak=reference.planned_peak)  # fmt: skip
     if named is not None and named.surface is not None:
         identifier.settle_on(named.surface, named.mass_factor)
     for k in range(1, n):
@@ -68,7 +73,7 @@ def next_reference(reference: SampledReference, loop, tol: float, named=None, ai
     for lambda0 in (reference.lam, *([] if start is None else [start])):
         new = _planned(dataclasses.replace(problem, lambda0=lambda0), reference, tol)
         if new is not None:
-            return new
+            return dataclasses.replace(new, believed_peak=reference.planned_peak)
     return reference
 
 

@@ -118,7 +118,7 @@ class Controller:
         self.limit, self.constraint = self.nominal.robot.torque_limit, constraint_task(reference.problem.task)
         self.ts, n = reference.sample_period, reference.n_samples
         fits = (settings.window, settings.excitation, settings.memory, settings.peak_friction_max)
-        self.identifier = Identifier(self.nominal, self.ts, reference.options, *fits)
+        self.identifier = Identifier(self.nominal, self.ts, reference.options, *fits, reference.planned_peak)
         self.inner, self.offset = nmpc.Controller(reference, settings.nmpc_settings()), 0
         self.hold_offset = self.inner.torque_offset = hold_offset(reference)
         within = np.max(np.abs(reference.u)) <= self.limit  # until identified the plan, or nmpc if past
