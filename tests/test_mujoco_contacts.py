@@ -47,6 +47,25 @@ def test_wheels_spun_on_snow_slide_at_once_and_strike_the_floor_with_many_times_
     assert c["largest_normal_n"] > 2 * SlipModel().robot.mass * script().GRAVITY
 
 
+@pytest.mark.parametrize("u", [(3.0, 3.0), (3.0, -3.0)])
+def test_where_the_slip_is_along_the_wheels_a_sliding_wheels_friction_opposes_its_slip_velocity(u):
+    """Both wheels spun on snow, forward or against each other (a spin in place): each contact slips
+    along its wheel only, and its friction force is within 0.5 deg of the slip velocity's opposite
+    (a frame or sign error in the contact's slip velocity would put it near 180 deg)."""
+    from slipplan.tracking.mujoco.plant import MujocoPlant
+
+    snow = MujocoPlant(dataclasses.replace(SlipModel(), surface=SURFACES["snow"]))
+    c = script().contacts(snow, np.zeros(10), np.tile(u, (20, 1)), 0.05)
+    assert c["sliding_deviation_deg"] < 0.5
+
+
+def test_the_deviation_of_a_friction_force_is_its_angle_from_the_slip_velocitys_opposite():
+    deviation = script().deviation
+    assert deviation(np.array([-1.0, 0.0]), np.array([2.0, 0.0])) == pytest.approx(0.0, abs=1e-6)
+    assert deviation(np.array([0.0, 1.0]), np.array([2.0, 0.0])) == pytest.approx(90.0)
+    assert deviation(np.array([1.0, 0.0]), np.array([2.0, 0.0])) == pytest.approx(180.0)
+
+
 @pytest.mark.parametrize("args", [["fig99"], ["fig3", "--timestep", "nan"], ["fig3", "--timestep", "1"]])
 def test_a_plan_that_is_not_there_or_a_bad_time_step_exits_2_with_its_name(args):
     """Neither needs a stored plan: the time step is checked before the plan is read."""
