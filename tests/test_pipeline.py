@@ -1,5 +1,6 @@
 """The slipplan command end to end: Parquet files, columns, dtypes, provenance, determinism."""
 
+import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -70,6 +71,8 @@ def test_every_file_carries_its_provenance(two_runs):
         assert meta["config"]["scenario"]["T"] == 2.0
         assert {"numpy", "scipy", "numba", "hydra-core"} <= set(meta["packages"])
         assert meta["git_commit"] and meta["created"] and meta["slipplan_version"]
+        assert meta["machine"] == platform.machine()
+        assert meta["blas"] and all(b["architecture"] for b in meta["blas"])
 
 
 def test_the_same_config_twice_gives_identical_numbers(two_runs):

@@ -27,6 +27,7 @@ from slipplan.model.dynamics import MODES as WHEEL_MODES
 from slipplan.planning.objectives import constraint_tasks
 from slipplan.planning.problem import PlanResult
 from slipplan.simulation.augmented import INTEGRAL_NAMES
+from slipplan.simulation.blas import kernels
 
 PACKAGES = (
     "slipplan",
@@ -70,7 +71,8 @@ def git_commit() -> str:
 
 @functools.cache
 def environment() -> dict:
-    """What every file a process writes shares: code version, package versions, Python (computed once)."""
+    """What every file a process writes shares: code version, package versions, Python, the machine and
+    its BLAS kernels (computed once)."""
     versions = {}
     for name in PACKAGES:
         try:
@@ -82,6 +84,8 @@ def environment() -> dict:
         "git_commit": git_commit(),
         "packages": versions,
         "python": platform.python_version(),
+        "machine": platform.machine(),
+        "blas": kernels(),
     }
 
 

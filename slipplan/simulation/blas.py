@@ -4,7 +4,8 @@ OpenBLAS splits a matrix product or factorisation above a size threshold between
 rounding with it; an optimizer that reads those bits (SLSQP's quasi-Newton updates, the Radau LU)
 then takes another path.  :func:`one_thread` runs a function on one BLAS thread, so that the same
 config gives the same numbers at any thread count: under Snakemake, which sets the thread count of
-its jobs, and in a shell, which gets one thread per core.
+its jobs, and in a shell, which gets one thread per core.  The kernels OpenBLAS picks by the CPU
+round differently too (:func:`kernels`, which every stored file records); nothing here fixes them.
 """
 
 from __future__ import annotations
@@ -29,3 +30,12 @@ def one_thread(function):
             return function(*args, **kwargs)
 
     return on_one_thread
+
+
+def kernels() -> list[dict]:
+    """Each BLAS library of the process: its ``internal_api``, ``version`` and ``architecture`` (the
+    kernels OpenBLAS chose for this CPU, or that ``OPENBLAS_CORETYPE`` forced)."""
+    from threadpoolctl import threadpool_info  # those loaded now, not when _libraries() was first asked
+
+    fields = ("internal_api", "version", "architecture")
+    return [{f: info.get(f) for f in fields} for info in threadpool_info() if info["user_api"] == "blas"]
