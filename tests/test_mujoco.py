@@ -303,9 +303,9 @@ def test_in_mujoco_each_trial_on_table3_2a_ends_closer_than_the_one_before():
     MuJoCo's wheels chatter and the peak identified over the trial falls well below the floor's 0.80.
     Trial 2 is planned on that model; its own identification may find the floor's peak again (the
     plan's, the believed one), so it does not lose what trial 1 reached.  How much closer each
-    trial ends moves with the machine's floating-point rounding (docs/tracking.md: measured 4.2, 3.2,
-    2.3 cm with OpenBLAS's Haswell kernels and 4.4, 3.0, 1.6 cm with its Prescott ones); each
-    step is a centimetre, and that it is a step closer does not move."""
+    trial ends moves with the BLAS kernels' rounding (docs/tracking.md, "The same matrix with other
+    BLAS kernels"): 4.2, 3.2 and 2.3 cm with OpenBLAS's Haswell kernels, 4.4, 3.0 and 1.6 cm with
+    OPENBLAS_CORETYPE=Prescott; each step is about a centimetre either way."""
     from slipplan.tracking.controllers import learning
     from slipplan.tracking.trials import end_error, trial_loops
 
