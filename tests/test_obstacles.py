@@ -181,7 +181,10 @@ def test_a_0_6_n_m_torque_limit_on_fig3s_problem_in_order_3_keeps_the_peak_and_m
 
 
 def test_fig3s_own_order_2_basis_cannot_keep_0_6_n_m_and_the_status_says_by_how_much_in_one_line():
-    """Its smallest peak on the target is ~0.625 N m (SLSQP, docs/planner.md); the plan peaks at 0.75."""
+    """Its smallest peak on the target is ~0.625 N m (SLSQP, docs/planner.md); the plan peaks at 0.748.
+    Where 200 iterations that do not converge end moves with the BLAS kernels' rounding (the stored
+    plan's peak 0.644 N m with OpenBLAS's Haswell kernels, 0.635 with Prescott's, 0.662 with Sandy
+    Bridge's): the stored plan still breaks the limit, by less than the plan does."""
     spec = paper_spec("fig3", *TORQUE)
     res = plan(spec.problem, spec.options)
     assert res.status is Status.max_iterations and "\n" not in res.message
@@ -190,7 +193,12 @@ def test_fig3s_own_order_2_basis_cannot_keep_0_6_n_m_and_the_status_says_by_how_
     )
     assert broken and float(broken[1]) > 0.6
     assert "it may be out of this basis's reach: raise basis.order" in res.message
-    assert "The stored plan: torque_limit: |u| 0.635 N m" in res.message  # docs/planner.md quotes it
+    stored = re.search(r"The stored plan: torque_limit: \|u\| (\S+) N m > objective", res.message)
+    problem, options = paper_problem("fig3")
+    t = np.linspace(0.0, problem.basis.horizon, 2001)
+    planned_peak = np.abs(problem.basis.controls(t, plan(problem, options).lam)).max()
+    assert stored and 0.6 < float(stored[1]) < planned_peak
+    assert planned_peak == pytest.approx(0.748, abs=5e-4)
 
 
 def test_a_torque_limit_too_low_to_reach_the_target_is_infeasible_in_one_line():

@@ -71,8 +71,7 @@ def git_commit() -> str:
 
 @functools.cache
 def environment() -> dict:
-    """What every file a process writes shares: code version, package versions, Python, the machine and
-    its BLAS kernels (computed once)."""
+    """What every file a process writes shares: code, packages, Python, machine, BLAS kernels (once)."""
     versions = {}
     for name in PACKAGES:
         try:
