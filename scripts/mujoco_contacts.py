@@ -22,6 +22,7 @@ import numpy as np
 from slipplan.app.tracking_store import find_plan, load_plan
 from slipplan.model.dynamics import constraint_velocities, output
 from slipplan.model.params import P_HALF_AXLE
+from slipplan.model.robot import STANDARD_GRAVITY
 from slipplan.tracking.loop import limited_problem
 from slipplan.tracking.mujoco.options import MujocoOptions
 from slipplan.tracking.mujoco.plant import MujocoPlant
@@ -29,10 +30,8 @@ from slipplan.tracking.options import TrackingOptions
 from slipplan.tracking.reference import sample_plan
 from slipplan.validation import InvalidValue
 
-GRAVITY = 9.81
-SLIDING = (
-    0.999  # a contact (of more than 1 N) slides once its friction is this share of mu times its normal force
-)
+#: a contact (of more than 1 N) slides once its friction is this share of mu times its normal force
+SLIDING = 0.999
 
 
 def wheel_forces(plant: MujocoPlant) -> list[tuple[int, float, np.ndarray]]:
@@ -109,7 +108,7 @@ def main() -> None:
         c = contacts(plant, problem.x0, reference.u, options.sample_period)
     except InvalidValue as error:  # a plan that is not there, a time step that does not divide Ts
         parser.error(str(error))
-    weight = problem.model.robot.mass * GRAVITY
+    weight = problem.model.robot.mass * STANDARD_GRAVITY
     miss = np.hypot(*(output(c["x_end"], problem.model.pack())[:2] - problem.target[:2]))
     slide = "no wheel slides"
     if not math.isnan(c["first_slide_s"]):

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from slipplan.model.params import SlipModel
+from slipplan.model.robot import STANDARD_GRAVITY
 from slipplan.model.surfaces import SURFACES
 
 pytest.importorskip("mujoco")
@@ -30,7 +31,7 @@ def test_rolling_wheels_slide_never_and_carry_the_robots_weight():
     from slipplan.tracking.mujoco.plant import MujocoPlant
 
     c = script().contacts(MujocoPlant(SlipModel()), np.zeros(10), np.full((10, 2), 0.2), 0.05)
-    weight = SlipModel().robot.mass * script().GRAVITY
+    weight = SlipModel().robot.mass * STANDARD_GRAVITY
     assert math.isnan(c["first_slide_s"])
     assert c["lowest_load_n"] == pytest.approx(weight, rel=0.01)
     assert c["largest_normal_n"] == pytest.approx(weight / 2, rel=0.05)
@@ -44,7 +45,7 @@ def test_wheels_spun_on_snow_slide_at_once_and_strike_the_floor_with_many_times_
     snow = MujocoPlant(dataclasses.replace(SlipModel(), surface=SURFACES["snow"]))
     c = script().contacts(snow, np.zeros(10), np.full((20, 2), 3.0), 0.05)
     assert c["first_slide_s"] <= 0.05
-    assert c["largest_normal_n"] > 2 * SlipModel().robot.mass * script().GRAVITY
+    assert c["largest_normal_n"] > 2 * SlipModel().robot.mass * STANDARD_GRAVITY
 
 
 @pytest.mark.parametrize("u", [(3.0, 3.0), (3.0, -3.0)])
